@@ -16,7 +16,6 @@ option(STACKPICK_BUILD_BENCHMARKS "Build the benchmarks" ${STACKPICK_TOP_LEVEL})
 option(STACKPICK_INSTALL "Generate install rules" ${STACKPICK_TOP_LEVEL})
 option(STACKPICK_WITH_VISION "Provide stackpick::vision (needs OpenCV)" ON)
 option(STACKPICK_DEV_WARNINGS "Our own code: -Wall -Wextra -Wpedantic -Wshadow -Wconversion as errors" OFF)
-option(STACKPICK_TEST_CXX20 "Also build every test as C++20" ON)
 set(STACKPICK_SANITIZE "" CACHE STRING "Sanitizers for tests/examples, e.g. address,undefined")
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")

@@ -34,8 +34,9 @@ target_compile_definitions(stackpick_test_support INTERFACE
 # Modules whose tests need OpenCV; every other module is tested against core alone.
 set(STACKPICK_VISION_TEST_MODULES vision sim detect tracking)
 
-# stackpick_module_tests(<module>): tests/<module>/*.cpp -> test_<module> (C++17, each
-# test case discovered by ctest) and test_<module>_cxx20 (the same sources as C++20).
+# stackpick_module_tests(<module>): tests/<module>/*.cpp -> test_<module>, each test case
+# discovered by ctest, built as STACKPICK_TEST_CXX_STANDARD (17; the CI sanitizer build
+# uses 20, so both standards compile and run without building every test twice).
 function(stackpick_module_tests module)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT _sources)
@@ -49,29 +50,16 @@ function(stackpick_module_tests module)
     endif()
     set(_link stackpick::vision)
   endif()
-  set(_standards 17)
-  if(STACKPICK_TEST_CXX20)
-    list(APPEND _standards 20)
-  endif()
-  foreach(_std IN LISTS _standards)
-    set(_exe test_${module})
-    if(_std EQUAL 20)
-      set(_exe test_${module}_cxx20)
-    endif()
-    add_executable(${_exe} ${_sources})
-    target_link_libraries(${_exe} PRIVATE ${_link} stackpick_test_support)
-    set_target_properties(${_exe} PROPERTIES CXX_STANDARD ${_std} CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
-    stackpick_own_target(${_exe})
-    if(_std EQUAL 17)
-      catch_discover_tests(${_exe} TEST_PREFIX "${module}: " PROPERTIES LABELS "${module}")
-    else()
-      add_test(NAME "${module}: all cases as C++20" COMMAND ${_exe})
-      set_tests_properties("${module}: all cases as C++20" PROPERTIES LABELS "${module};cxx20")
-    endif()
-  endforeach()
+  add_executable(test_${module} ${_sources})
+  target_link_libraries(test_${module} PRIVATE ${_link} stackpick_test_support)
+  set_target_properties(test_${module} PROPERTIES
+    CXX_STANDARD ${STACKPICK_TEST_CXX_STANDARD} CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  stackpick_own_target(test_${module})
+  catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES LABELS "${module}")
 endfunction()
 
-option(STACKPICK_TEST_CXX20 "Also build every test as C++20" ON)
+set(STACKPICK_TEST_CXX_STANDARD 17 CACHE STRING "C++ standard of the test executables (17 or 20)")
+set_property(CACHE STACKPICK_TEST_CXX_STANDARD PROPERTY STRINGS 17 20)
 file(GLOB _module_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(_dir IN LISTS _module_dirs)
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_dir} AND NOT _dir MATCHES "^(support|package|data|fuzz)$")
@@ -106,6 +94,18 @@ if(STACKPICK_HAVE_VISION AND _vision_tus)
   target_link_libraries(stackpick_selfcontained_vision PRIVATE stackpick::vision)
   stackpick_own_target(stackpick_selfcontained_vision)
 endif()
+# C++20 with the dev warnings: the umbrella headers in one TU each (self-containment is
+# the C++17 check above; the tests themselves run as C++20 in the sanitizer build).
+file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_core_cxx20.cpp" CONTENT "#include <stackpick/core.hpp>\n")
+add_library(stackpick_umbrella_cxx20 OBJECT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_core_cxx20.cpp")
+target_link_libraries(stackpick_umbrella_cxx20 PRIVATE stackpick::core)
+if(STACKPICK_HAVE_VISION)
+  file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_vision_cxx20.cpp" CONTENT "#include <stackpick/vision.hpp>\n")
+  target_sources(stackpick_umbrella_cxx20 PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_vision_cxx20.cpp")
+  target_link_libraries(stackpick_umbrella_cxx20 PRIVATE stackpick::vision)
+endif()
+set_target_properties(stackpick_umbrella_cxx20 PROPERTIES CXX_STANDARD 20 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+stackpick_own_target(stackpick_umbrella_cxx20)
 endif()
 
 # The installed package, used from two consumer projects (only inside the project build).

@@ -6,12 +6,9 @@
 #include <stackpick/kinematics/ur.hpp>
 #include <stackpick/servo/dls.hpp>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
-#include <Eigen/SVD>
-
 #include "catch.hpp"
 #include "random.hpp"
+#include "reference_linalg.hpp"
 
 using namespace stackpick;
 
@@ -28,26 +25,21 @@ Eigen::Matrix<S, 6, N> random_jacobian(test::Random& rng) {
 // Closed form with a full-pivot LU (double, whatever S is: the truth).
 template <int N>
 Eigen::Matrix<double, N, 1> closed_form(const Eigen::Matrix<double, 6, N>& J, const Vector6<double>& V, double l2) {
+  const Eigen::MatrixXd Jd = J;
   if constexpr (N <= 6) {
-    Eigen::Matrix<double, N, N> A = J.transpose() * J;
+    Eigen::MatrixXd A = Jd.transpose() * Jd;
     A.diagonal().array() += l2;
-    return A.fullPivLu().solve(J.transpose() * V);
+    return test::lu_solve(A, Jd.transpose() * V);
   } else {
-    Matrix6<double> A = J * J.transpose();
+    Eigen::MatrixXd A = Jd * Jd.transpose();
     A.diagonal().array() += l2;
-    return J.transpose() * A.fullPivLu().solve(V);
+    return Jd.transpose() * test::lu_solve(A, V);
   }
 }
 
 template <int N>
 Eigen::Matrix<double, N, 1> svd_filtered(const Eigen::Matrix<double, 6, N>& J, const Vector6<double>& V, double l2) {
-  Eigen::JacobiSVD<Eigen::Matrix<double, 6, N>> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix<double, N, 1> q = Eigen::Matrix<double, N, 1>::Zero();
-  for (int i = 0; i < static_cast<int>(svd.singularValues().size()); ++i) {
-    const double s = svd.singularValues()(i);
-    q += s / (s * s + l2) * svd.matrixV().col(i) * svd.matrixU().col(i).dot(V);
-  }
-  return q;
+  return test::svd_filtered_dls(J, V, l2);
 }
 
 template <typename S, int N>
@@ -67,8 +59,7 @@ void check_random_dls(std::uint64_t seed, int count) {
     const Vector6<double> Vd = V.template cast<double>();
     const Eigen::Matrix<double, N, 1> lu = closed_form<N>(Jd, Vd, lambda * lambda);
     const Eigen::Matrix<double, N, 1> sv = svd_filtered<N>(Jd, Vd, lambda * lambda);
-    const Eigen::JacobiSVD<Eigen::Matrix<double, 6, N>> svd(Jd);
-    const auto& sig = svd.singularValues();
+    const Eigen::VectorXd sig = test::singular_values(Jd);
     const double smin = N <= 6 ? sig(sig.size() - 1) : sig(5);
     const double cond = (sig(0) * sig(0) + lambda * lambda) / (smin * smin + lambda * lambda);
     const double scale = std::max(1.0, lu.norm()) * eps * cond;
@@ -119,13 +110,14 @@ TEMPLATE_TEST_CASE("undamped DLS is the pseudo-inverse far from singularities", 
     Eigen::Matrix<S, 6, 1> q;
     for (int j = 0; j < 6; ++j) q(j) = S(rng.uniform(-pi<double>, pi<double>));
     const Eigen::Matrix<S, 6, 6> J = chain.jacobian(q);
-    Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(J.template cast<double>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
-    if (svd.singularValues()(0) / svd.singularValues()(5) > 20) continue;  // far only
+    const Eigen::MatrixXd Jd = J.template cast<double>();
+    const Eigen::VectorXd sig = test::singular_values(Jd);
+    if (sig(0) / sig(5) > 20) continue;  // far only
     ++tested;
     const Vector6<S> V = Vector6<double>::Random().template cast<S>();
     Eigen::Matrix<S, 6, 1> qd = Eigen::Matrix<S, 6, 1>::Zero();
     REQUIRE(dls_solve(J, V, S(0), qd));
-    const Eigen::Matrix<double, 6, 1> pinv = svd.solve(V.template cast<double>());
+    const Eigen::VectorXd pinv = test::pinv_solve(Jd, V.template cast<double>());
     worst = std::max(worst, (qd.template cast<double>() - pinv).norm() / std::max(1.0, pinv.norm()));
     // and it reproduces the twist exactly: J q̇ = V
     worst = std::max(worst, (J.template cast<double>() * qd.template cast<double>() - V.template cast<double>()).norm());
@@ -191,8 +183,7 @@ TEST_CASE("the unrolled Cholesky equals Eigen's LLT and its bounds hold", "[serv
     const Vector6<double> x_eigen = A.llt().solve(b);
     f.solve_in_place(b);
     REQUIRE((b - x_eigen).norm() < 1e-9 * std::max(1.0, x_eigen.norm()));
-    Eigen::SelfAdjointEigenSolver<Matrix6<double>> es(A);
-    const double lmin = es.eigenvalues()(0);
+    const double lmin = test::symmetric_eigenvalues(A)(0);
     const double bound = 1.0 / f.inverse_frobenius_sq();
     REQUIRE(bound <= lmin * (1 + 1e-9));
     REQUIRE(bound >= lmin / 6 * (1 - 1e-9));

@@ -13,10 +13,9 @@
 #include <stackpick/kinematics/ur.hpp>
 #include <stackpick/servo/servo.hpp>
 
-#include <Eigen/SVD>
-
 #include "catch.hpp"
 #include "random.hpp"
+#include "reference_linalg.hpp"
 
 // Counting allocator: every operator new in this executable goes through here; the
 // count is read around servo steps only (Catch2 itself allocates between them).
@@ -103,8 +102,8 @@ Vec6 configuration(test::Random& rng, int kind) {
 }
 
 double condition(const UrChain& chain, const Vec6& q, double L = 0.5) {
-  Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(weight_jacobian(chain.jacobian(q), L));
-  return svd.singularValues()(0) / svd.singularValues()(5);
+  const Eigen::VectorXd sig = test::singular_values(weight_jacobian(chain.jacobian(q), L));
+  return sig(0) / sig(5);
 }
 
 Twistd random_twist(test::Random& rng, double v, double w) { return Twistd(rng.vector(v), rng.vector(w)); }
@@ -116,8 +115,7 @@ TEST_CASE("the constructed singular configurations are singular", "[servo]") {
   test::Random rng(200);
   for (int kind = 1; kind <= 4; ++kind)
     for (int k = 0; k < 200; ++k) {
-      Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(chain.jacobian(configuration(rng, kind)));
-      REQUIRE(svd.singularValues()(5) < 1e-12);
+      REQUIRE(test::singular_values(chain.jacobian(configuration(rng, kind)))(5) < 1e-12);
     }
 }
 
@@ -222,14 +220,8 @@ TEST_CASE("at an exact singularity the adaptive laws damp fully and the fixed la
     CHECK(r.measure_exact);
     CHECK(r.sigma_min < 1e-7);
     // the DLS result for that λ, computed independently through the SVD filter
-    Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(weight_jacobian(chain.jacobian(q), 0.5),
-                                                      Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Vec6 expected = Vec6::Zero();
-    const Vector6<double> Vw = weight_twist(V.coeffs(), 0.5);
-    for (int i = 0; i < 6; ++i) {
-      const double s = svd.singularValues()(i);
-      expected += s / (s * s + r.damping * r.damping) * svd.matrixV().col(i) * svd.matrixU().col(i).dot(Vw);
-    }
+    const Vec6 expected = test::svd_filtered_dls(weight_jacobian(chain.jacobian(q), 0.5),
+                                                 weight_twist(V.coeffs(), 0.5), r.damping * r.damping);
     CHECK((r.joint_velocity - expected).norm() < 1e-10);
   }
 }
@@ -555,7 +547,6 @@ TEST_CASE("a redundant 7-joint chain servos with the 6x6 form", "[servo]") {
     ++tested;
     REQUIRE((arm.jacobian(q) * r.joint_velocity - V.coeffs()).norm() < 1e-11);
     // minimum norm: q̇ lies in the row space of J (orthogonal to its null space)
-    Eigen::JacobiSVD<Eigen::Matrix<double, 6, 7>> svd(arm.jacobian(q), Eigen::ComputeFullV);
-    REQUIRE(std::abs(svd.matrixV().col(6).dot(r.joint_velocity)) < 1e-11);
+    REQUIRE(std::abs(test::full_svd(arm.jacobian(q)).matrixV().col(6).dot(r.joint_velocity)) < 1e-11);
   }
 }

@@ -113,5 +113,28 @@ inline void write_pose_block(const Scalar* qx, const Scalar* qy, const Scalar* q
   }
 }
 
+/// write_pose_block() for a segment's block at path parameters @p s, then the ends copied
+/// bit for bit (s ≤ 0 → @p start, s ≥ 1 → @p end) so a sampled path meets its neighbours
+/// exactly. The arrays are filled for j < m by the caller, which GCC cannot see through
+/// the call (hence the local -Wmaybe-uninitialized suppression).
+template <typename Scalar>
+inline void finish_pose_block(const Scalar* qx, const Scalar* qy, const Scalar* qz, const Scalar* qw,
+                              const Scalar* px, const Scalar* py, const Scalar* pz, const Scalar* s,
+                              std::size_t m, const Pose<Scalar>& start, const Pose<Scalar>& end,
+                              Pose<Scalar>* out) noexcept {
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+  write_pose_block(qx, qy, qz, qw, px, py, pz, m, out);
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+  for (std::size_t j = 0; j < m; ++j) {
+    if (!(s[j] > Scalar(0))) out[j] = start;
+    else if (s[j] >= Scalar(1)) out[j] = end;
+  }
+}
+
 }  // namespace detail
 }  // namespace stackpick

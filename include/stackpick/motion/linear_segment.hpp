@@ -116,19 +116,7 @@ class LinearSegment {
       py[j] = a * p0_.y() + b * p1_.y();
       pz[j] = a * p0_.z() + b * p1_.z();
     }
-    // Every array is filled for j < m above; GCC cannot see it through the calls.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-    detail::write_pose_block(qx, qy, qz, qw, px, py, pz, m, out);
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
-    for (std::size_t j = 0; j < m; ++j) {  // the ends bit for bit
-      if (!(s[j] > Scalar(0))) out[j] = start_;
-      else if (s[j] >= Scalar(1)) out[j] = end_;
-    }
+    detail::finish_pose_block(qx, qy, qz, qw, px, py, pz, s, m, start_, end_, out);
   }
 
   void sample_from_trig(const ScalingSample<Scalar>& st, const Scalar* c, const Scalar* sn,

@@ -169,17 +169,9 @@ class TimedSegment {
    *         nothing is written. Never throws, never allocates.
    */
   SampleResult sample_poses(Scalar period, Pose<Scalar>* out, std::size_t capacity) const noexcept {
-    SampleResult res;
-    const std::size_t n = sample_count(period);
-    if (n == 0) {
-      res.status = SampleStatus::invalid_period;
-      return res;
-    }
-    res.count = n;
-    if (n > capacity) {
-      res.status = SampleStatus::capacity_too_small;
-      return res;
-    }
+    const SampleResult res = plan_sampling(period, capacity);
+    if (res.status != SampleStatus::ok) return res;
+    const std::size_t n = res.count;
     const Scalar T = duration();
     Scalar rate[kAngles];
     path_.angle_rates(rate);
@@ -242,19 +234,20 @@ class TimedSegment {
   static constexpr std::size_t kBlock = detail::kSampleBlock;
   static constexpr int kAngles = Path::angle_count;
 
+  // How many samples @p period gives, and whether they fit in @p capacity.
+  SampleResult plan_sampling(Scalar period, std::size_t capacity) const noexcept {
+    SampleResult res;
+    res.count = sample_count(period);
+    if (res.count == 0) res.status = SampleStatus::invalid_period;
+    else if (res.count > capacity) res.status = SampleStatus::capacity_too_small;
+    return res;
+  }
+
   template <typename Emit>
   SampleResult run(Scalar period, std::size_t capacity, Emit&& emit) const {
-    SampleResult res;
-    const std::size_t n = sample_count(period);
-    if (n == 0) {
-      res.status = SampleStatus::invalid_period;
-      return res;
-    }
-    res.count = n;
-    if (n > capacity) {
-      res.status = SampleStatus::capacity_too_small;
-      return res;
-    }
+    const SampleResult res = plan_sampling(period, capacity);
+    if (res.status != SampleStatus::ok) return res;
+    const std::size_t n = res.count;
     const Scalar T = duration();
     Scalar rate[kAngles];
     path_.angle_rates(rate);

@@ -15,25 +15,15 @@
 #include <stackpick/vision/registration.hpp>
 
 #include "bench_main.hpp"
+#include "../tests/vision/cameras.hpp"  // the reference calibrations the tests use
 
 namespace {
 using namespace stackpick;
 
-CameraIntrinsicsd d455() {
-  CameraIntrinsicsd k;
-  k.fx = 641.38;
-  k.fy = 640.52;
-  k.cx = 635.13;
-  k.cy = 356.31;
-  k.model = DistortionModel::InverseBrownConrady;
-  k.coeffs = {-0.0539, 0.0600, -1.5e-5, 6.3e-4, -0.0189};
-  return k;
-}
-
 // OpenCV's undistortPoints implements the standard Brown–Conrady inverse; a plumb_bob
 // camera with the same coefficients gives it identical work to ours.
 CameraIntrinsicsd d455_plumb_bob() {
-  CameraIntrinsicsd k = d455();
+  CameraIntrinsicsd k = test::d455_color();
   k.model = DistortionModel::PlumbBob;
   return k;
 }
@@ -50,7 +40,7 @@ cv::Mat depth_image(int w, int h) {
 const double kPixels = 1280.0 * 720.0;
 
 void BM_Stackpick_WorldCloud(benchmark::State& state) {
-  const Deprojectord dp(CameraModeld(d455()), CameraFile::default_world_T_camera(), 0.001);
+  const Deprojectord dp(CameraModeld(test::d455_color()), CameraFile::default_world_T_camera(), 0.001);
   const cv::Mat depth = depth_image(1280, 720);
   cv::Mat pts, valid;
   dp.make_cloud_buffers(pts, valid);
@@ -68,7 +58,7 @@ void BM_Stackpick_WorldCloud(benchmark::State& state) {
 BENCHMARK(BM_Stackpick_WorldCloud)->Unit(benchmark::kMillisecond);
 
 void BM_PerPixel_Deproject(benchmark::State& state) {
-  const CameraModeld cam(d455());
+  const CameraModeld cam(test::d455_color());
   const Posed T = CameraFile::default_world_T_camera();
   const cv::Mat depth = depth_image(1280, 720);
   cv::Mat pts(720, 1280, CV_32FC3), valid(720, 1280, CV_8UC1);
@@ -146,7 +136,7 @@ void BM_Stackpick_Registration(benchmark::State& state) {
   dk.fx = dk.fy = 426.0;
   dk.cx = 423.7;
   dk.cy = 239.4;
-  Registrationd reg(CameraModeld(dk), CameraModeld(d455()),
+  Registrationd reg(CameraModeld(dk), CameraModeld(test::d455_color()),
                     make_pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.059, 0, 0)), 0.001);
   const cv::Mat depth = depth_image(848, 480);
   for (auto _ : state) {

@@ -12,50 +12,12 @@
 
 #include "catch.hpp"
 #include "random.hpp"
+#include "cameras.hpp"
 
 using namespace stackpick;
 using Catch::Matchers::Contains;
 
 namespace {
-
-CameraIntrinsicsd d455_color() {
-  CameraIntrinsicsd k;
-  k.width = 1280;
-  k.height = 720;
-  k.fx = 641.38;
-  k.fy = 640.52;
-  k.cx = 635.13;
-  k.cy = 356.31;
-  k.model = DistortionModel::InverseBrownConrady;
-  k.coeffs = {-0.0539, 0.0600, -1.5e-5, 6.3e-4, -0.0189};
-  return k;
-}
-
-CameraIntrinsicsd webcam_plumb_bob() {  // a strongly distorted OpenCV calibration
-  CameraIntrinsicsd k;
-  k.width = 1280;
-  k.height = 720;
-  k.fx = 905.0;
-  k.fy = 903.5;
-  k.cx = 652.3;
-  k.cy = 351.8;
-  k.model = DistortionModel::PlumbBob;
-  k.coeffs = {-0.21, 0.09, 0.0012, -0.0008, -0.018};
-  return k;
-}
-
-CameraIntrinsicsd t265_fisheye() {  // Kannala–Brandt, as a RealSense T265 reports it
-  CameraIntrinsicsd k;
-  k.width = 848;
-  k.height = 800;
-  k.fx = 286.0;
-  k.fy = 286.5;
-  k.cx = 424.0;
-  k.cy = 400.0;
-  k.model = DistortionModel::KannalaBrandt;
-  k.coeffs = {-0.0073, 0.0436, -0.0418, 0.0081, 0.0};
-  return k;
-}
 
 cv::Mat camera_matrix(const CameraIntrinsicsd& k) {
   return (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
@@ -94,18 +56,18 @@ TEST_CASE("project after deproject is the identity to 1e-9 px over the whole ima
     CHECK(total == 1280 * 720);
   }
   SECTION("plumb_bob") {
-    const CameraModeld cam(webcam_plumb_bob());
+    const CameraModeld cam(test::webcam_plumb_bob());
     CHECK(worst_round_trip(cam, 2, ok, total) <= 1e-9);
     CHECK(ok == total);
   }
   SECTION("inverse Brown-Conrady, a real D455 colour calibration, every pixel") {
-    const CameraModeld cam(d455_color());
+    const CameraModeld cam(test::d455_color());
     CHECK(worst_round_trip(cam, 1, ok, total) <= 1e-9);
     CHECK(ok == total);
     CHECK(total == 1280 * 720);
   }
   SECTION("Kannala-Brandt fisheye: every pixel inside the 90-degree cone") {
-    const CameraModeld cam(t265_fisheye());
+    const CameraModeld cam(test::t265_fisheye());
     CHECK(worst_round_trip(cam, 2, ok, total) <= 1e-9);
     // Every pixel up to θ_d = 1.3 rad (≈ 80° off axis) deprojects; beyond 90° none can.
     CHECK(ok > total / 2);
@@ -122,7 +84,7 @@ TEST_CASE("project after deproject is the identity to 1e-9 px over the whole ima
 
 TEST_CASE("deproject after project returns the point for rays in the field of view", "[vision][camera_model]") {
   test::Random rng(6001);
-  for (const auto& k : {d455_color(), webcam_plumb_bob(), t265_fisheye(), CameraIntrinsicsd{}}) {
+  for (const auto& k : {test::d455_color(), test::webcam_plumb_bob(), test::t265_fisheye(), CameraIntrinsicsd{}}) {
     const CameraModeld cam(k);
     for (int i = 0; i < 2000; ++i) {
       const double z = rng.uniform(0.3, 3.0);
@@ -137,7 +99,7 @@ TEST_CASE("deproject after project returns the point for rays in the field of vi
 }
 
 TEST_CASE("plumb_bob agrees with cv::projectPoints and cv::undistortPoints", "[vision][camera_model][opencv]") {
-  const CameraIntrinsicsd k = webcam_plumb_bob();
+  const CameraIntrinsicsd k = test::webcam_plumb_bob();
   const CameraModeld cam(k);
   const cv::Mat K = camera_matrix(k);
   const cv::Mat D = (cv::Mat_<double>(1, 5) << k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
@@ -171,7 +133,7 @@ TEST_CASE("plumb_bob agrees with cv::projectPoints and cv::undistortPoints", "[v
 }
 
 TEST_CASE("Kannala-Brandt agrees with cv::fisheye", "[vision][camera_model][opencv]") {
-  const CameraIntrinsicsd k = t265_fisheye();
+  const CameraIntrinsicsd k = test::t265_fisheye();
   const CameraModeld cam(k);
   const cv::Mat K = camera_matrix(k);
   const cv::Mat D = (cv::Mat_<double>(1, 4) << k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3]);
@@ -235,7 +197,7 @@ Eigen::Vector3f rs_deproject(const CameraIntrinsicsf& k, const Eigen::Vector2f& 
 }  // namespace
 
 TEST_CASE("inverse Brown-Conrady agrees with librealsense's current project and deproject", "[vision][camera_model][librealsense]") {
-  const CameraIntrinsicsd k = d455_color();
+  const CameraIntrinsicsd k = test::d455_color();
   const CameraModeld cam(k);
   const CameraIntrinsicsf kf = cast_intrinsics<float>(k);
   double worst_project = 0.0, worst_deproject_px = 0.0, max_shift = 0.0;
@@ -259,7 +221,7 @@ TEST_CASE("inverse Brown-Conrady agrees with librealsense's current project and 
 }
 
 TEST_CASE("float cameras round-trip to float precision", "[vision][camera_model]") {
-  for (const auto& k : {d455_color(), webcam_plumb_bob(), t265_fisheye(), CameraIntrinsicsd{}}) {
+  for (const auto& k : {test::d455_color(), test::webcam_plumb_bob(), test::t265_fisheye(), CameraIntrinsicsd{}}) {
     const CameraModelf cam(cast_intrinsics<float>(k));
     const CameraModeld camd(k);
     for (int v = 40; v < std::min(k.height, 700); v += 37) {
@@ -282,7 +244,7 @@ TEST_CASE("float cameras round-trip to float precision", "[vision][camera_model]
 }
 
 TEST_CASE("projection refuses points behind the camera and past the lens fold", "[vision][camera_model]") {
-  const CameraModeld cam(webcam_plumb_bob());
+  const CameraModeld cam(test::webcam_plumb_bob());
   CHECK_FALSE(cam.project(Eigen::Vector3d(0.1, 0.1, 0.0)));
   CHECK_FALSE(cam.project(Eigen::Vector3d(0.1, 0.1, -1.0)));
   CHECK_FALSE(cam.project(Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0, 1)));
@@ -291,7 +253,7 @@ TEST_CASE("projection refuses points behind the camera and past the lens fold", 
   CHECK_FALSE(cam.deproject(Eigen::Vector2d(640, 360), 0.0));
   CHECK_FALSE(cam.deproject(Eigen::Vector2d(640, 360), -1.0));
   CHECK_FALSE(cam.deproject(Eigen::Vector2d(std::numeric_limits<double>::infinity(), 360), 1.0));
-  const CameraModeld fe(t265_fisheye());
+  const CameraModeld fe(test::t265_fisheye());
   CHECK_FALSE(fe.pixel_to_ray(Eigen::Vector2d(0, 0)));  // beyond 90° from the axis
 }
 

@@ -14,22 +14,12 @@
 #include "analytic_scene.hpp"
 #include "catch.hpp"
 #include "random.hpp"
+#include "cameras.hpp"
 
 using namespace stackpick;
 using Catch::Matchers::Contains;
 
 namespace {
-
-CameraIntrinsicsd d455_color() {
-  CameraIntrinsicsd k;
-  k.fx = 641.38;
-  k.fy = 640.52;
-  k.cx = 635.13;
-  k.cy = 356.31;
-  k.model = DistortionModel::InverseBrownConrady;
-  k.coeffs = {-0.0539, 0.0600, -1.5e-5, 6.3e-4, -0.0189};
-  return k;
-}
 
 /// The reference mounting, tilted by @p tilt_rad about the camera's x axis (along +y_W).
 Posed cell_pose(double tilt_rad) {
@@ -69,8 +59,8 @@ TEMPLATE_TEST_CASE("a whole depth image becomes the same world cloud as per-pixe
                    double, float) {
   using S = TestType;
   const Pose<S> T = cell_pose(0.03).template cast<S>();
-  Deprojector<S> dp(CameraModel<S>(cast_intrinsics<S>(d455_color())), T, S(0.001));
-  const CameraModel<S> cam(cast_intrinsics<S>(d455_color()));
+  Deprojector<S> dp(CameraModel<S>(cast_intrinsics<S>(test::d455_color())), T, S(0.001));
+  const CameraModel<S> cam(cast_intrinsics<S>(test::d455_color()));
   cv::Mat depth(720, 1280, CV_16UC1);
   test::Random rng(6101);
   for (int v = 0; v < 720; ++v)
@@ -173,7 +163,7 @@ TEST_CASE("notch depth strategies on an analytic envelope line: the plane fit is
                                       DepthStrategy::PlaneFit};
   for (const double tilt : {0.0, 0.035}) {  // level, and 2° off level about the belt axis
     const Posed T = cell_pose(tilt);
-    const CameraModeld cam(d455_color());
+    const CameraModeld cam(test::d455_color());
     Deprojectord dp(cam, T, 0.001);
     const cv::Mat metres = scene.render_metres(cam, T);
     // The envelope-top bounding box: the projection of the stack top's near and far edges.

@@ -9,33 +9,12 @@
 
 #include "analytic_scene.hpp"
 #include "catch.hpp"
+#include "cameras.hpp"
 
 using namespace stackpick;
 using Catch::Matchers::Contains;
 
 namespace {
-
-CameraIntrinsicsd color_intrinsics() {  // a real D455 colour calibration
-  CameraIntrinsicsd k;
-  k.fx = 641.38;
-  k.fy = 640.52;
-  k.cx = 635.13;
-  k.cy = 356.31;
-  k.model = DistortionModel::InverseBrownConrady;
-  k.coeffs = {-0.0539, 0.0600, -1.5e-5, 6.3e-4, -0.0189};
-  return k;
-}
-
-CameraIntrinsicsd depth_intrinsics() {  // a D455 depth stream at 848×480
-  CameraIntrinsicsd k;
-  k.width = 848;
-  k.height = 480;
-  k.fx = 426.0;
-  k.fy = 426.0;
-  k.cx = 423.7;
-  k.cy = 239.4;
-  return k;
-}
 
 /// Depth origin 59 mm along −x of the colour camera, a slight rotation as in real units.
 Posed color_T_depth() {
@@ -82,7 +61,7 @@ cv::Mat near_edges(const cv::Mat& metres, int r) {
 TEST_CASE("registration reproduces the colour camera's depth of a stepped scene", "[vision][registration]") {
   const Posed world_T_color = CameraFile::default_world_T_camera();
   const Posed world_T_depth = world_T_color * color_T_depth();
-  const CameraModeld depth_cam(depth_intrinsics()), color_cam(color_intrinsics());
+  const CameraModeld depth_cam(test::d455_depth()), color_cam(test::d455_color());
   const test::Scene scene = stepped_scene();
   const double scale = 0.001;
   const cv::Mat depth_in = to_units(scene.render_metres(depth_cam, world_T_depth), scale);
@@ -138,7 +117,7 @@ TEST_CASE("registration reproduces the colour camera's depth of a stepped scene"
 
 TEST_CASE("hole filling closes small gaps only, and never bridges a depth step", "[vision][registration]") {
   const Posed world_T_color = CameraFile::default_world_T_camera();
-  const CameraModeld depth_cam(depth_intrinsics()), color_cam(color_intrinsics());
+  const CameraModeld depth_cam(test::d455_depth()), color_cam(test::d455_color());
   const test::Scene scene = stepped_scene();
   const cv::Mat depth_in = to_units(scene.render_metres(depth_cam, world_T_color * color_T_depth()), 0.001);
   int holes[3] = {0, 0, 0};
@@ -170,7 +149,7 @@ TEST_CASE("hole filling closes small gaps only, and never bridges a depth step",
 }
 
 TEST_CASE("registration rejects bad images: at configuration with names, per frame with a status", "[vision][registration][errors]") {
-  Registrationd reg(CameraModeld(depth_intrinsics()), CameraModeld(color_intrinsics()), color_T_depth(), 0.001);
+  Registrationd reg(CameraModeld(test::d455_depth()), CameraModeld(test::d455_color()), color_T_depth(), 0.001);
   CHECK_THROWS_WITH(reg.check_depth_image(cv::Mat(480, 848, CV_8UC1), "cam.yaml: depth"),
                     Contains("cam.yaml: depth: depth image is 8-bit"));
   CHECK_THROWS_WITH(reg.check_depth_image(cv::Mat(), "depth"), Contains("empty"));
@@ -184,7 +163,7 @@ TEST_CASE("registration rejects bad images: at configuration with names, per fra
   CHECK_THROWS_WITH(Registrationd(CameraModeld(), CameraModeld(), scaled, 0.001), Contains("color_T_depth"));
   CameraFile f;
   CHECK_THROWS_WITH(Registrationd::from_camera_file(f), Contains("depth_intrinsics"));
-  f.depth_intrinsics = depth_intrinsics();
+  f.depth_intrinsics = test::d455_depth();
   f.color_T_depth = color_T_depth();
   const Registrationd from_file = Registrationd::from_camera_file(f);
   CHECK(from_file.depth_camera().width() == 848);

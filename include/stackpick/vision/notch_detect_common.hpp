@@ -391,6 +391,27 @@ class DetectionCore {
     return n > 0 ? float(sum / n) : kHmin + (float(c) + 0.5f) * kBinWidth;
   }
 
+  /**
+   * @brief Height above W's z = 0 (m) of the surface seen at pixel (u, v), from the raw
+   * depth and the ray's height coefficient interpolated bilinearly on the segmentation
+   * grid; false for no depth or a pixel outside the ROI's grid.
+   */
+  bool height_at(const cv::Mat& depth, int u, int v, float& h) const noexcept {
+    const float gx = float(u - roi_.x) / float(kStride), gy = float(v - roi_.y) / float(kStride);
+    const int i = int(gx), j = int(gy);
+    if (gx < 0 || gy < 0 || i + 1 >= gw_ || j + 1 >= gh_ || v < 0 || v >= depth.rows || u < 0 || u >= depth.cols)
+      return false;
+    const std::uint16_t raw = depth.at<std::uint16_t>(v, u);
+    if (raw == 0) return false;
+    const float fx = gx - float(i), fy = gy - float(j);
+    const std::size_t k = std::size_t(j) * std::size_t(gw_) + std::size_t(i);
+    const float a = (1 - fy) * ((1 - fx) * coeff_[k] + fx * coeff_[k + 1]) +
+                    fy * ((1 - fx) * coeff_[k + std::size_t(gw_)] + fx * coeff_[k + std::size_t(gw_) + 1]);
+    if (!std::isfinite(a)) return false;
+    h = float(T_.translation().z()) + a * float(raw) * float(depth_scale_);
+    return true;
+  }
+
   /// Pixel (u, v) on the stack-top plane of @p box.
   std::optional<Vector3<Scalar>> on_top(const EnvelopeBox<Scalar>& box, Scalar u, Scalar v) const noexcept {
     return pixel_on_plane(cam_, T_, u, v, box.top_normal, box.top_offset);
@@ -436,15 +457,10 @@ class DetectionCore {
       ws_[std::size_t(n)] = 1.0f;
       ++n;
     }
-    double a = 0, s = 0, rms = 0;
-    int used = 0;
-    if (!robust_line_fit(xs_.data(), ys_.data(), ws_.data(), n, 4, 1.0f, a, s, rms, used)) return false;
-    box.edge_v0 = Scalar(a);
-    box.edge_slope = Scalar(s);
     // The geometry: the same crossings' rays (lens undistorted) on the stack-top plane, a
     // straight line in W. In a distorted image the straight edge is a curve, and a straight
     // image fit put the notches' cross-belt position 1–1.6 mm off at the line's ends.
-    // Fitted in mm about the first point (float precision); outlier tolerance one pixel.
+    // In mm about the first point (float precision).
     const Scalar mm_per_px = Scalar(1000) * depth / cam_.intrinsics().fy;
     int m = 0;
     Scalar x_ref = 0, y_ref = 0;
@@ -455,11 +471,55 @@ class DetectionCore {
         x_ref = p->x();
         y_ref = p->y();
       }
+      xs_[std::size_t(m)] = xs_[std::size_t(i)];
+      ys_[std::size_t(m)] = ys_[std::size_t(i)];
       wy_[std::size_t(m)] = float(Scalar(1000) * (p->y() - y_ref));
       wx_[std::size_t(m)] = float(Scalar(1000) * (p->x() - x_ref));
-      ws_[std::size_t(m)] = 1.0f;
       ++m;
     }
+    // Which crossings are the edge. Next to each notch the camera sees the notch
+    // envelope's end face in perspective, a wedge on the belt up to a stack long, and the
+    // crossing moves out onto it; on a short piece of line those columns are the majority,
+    // so a least-squares start (even with rejection) follows the wedges. The edge itself is
+    // the largest set of crossings on one straight world line nearly along the belt (the
+    // rails guide the line): a consensus over slopes |dx/dy| ≤ 0.02, ±0.5 px, the slope
+    // nearest 0 on ties. Then both fits below run on that set only.
+    const float tol = float(mm_per_px);
+    int best_count = 0;
+    float best_lo = 0, best_slope = 0;
+    for (int k = 0; k <= 16; ++k) {
+      const float sl = 0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);
+      for (int i = 0; i < m; ++i) rs_[std::size_t(i)] = wx_[std::size_t(i)] - sl * wy_[std::size_t(i)];
+      std::sort(rs_.begin(), rs_.begin() + m);
+      for (int i = 0, j = 0; i < m; ++i) {
+        while (j < m && rs_[std::size_t(j)] <= rs_[std::size_t(i)] + tol) ++j;
+        if (j - i > best_count) {
+          best_count = j - i;
+          best_lo = rs_[std::size_t(i)];
+          best_slope = sl;
+        }
+      }
+    }
+    if (best_count < 4) return false;
+    for (int i = 0; i < m; ++i) {
+      const float r = wx_[std::size_t(i)] - best_slope * wy_[std::size_t(i)];
+      ws_[std::size_t(i)] = (r >= best_lo - 0.01f && r <= best_lo + tol + 0.01f) ? 1.0f : 0.0f;
+    }
+    // The consensus set's line, then every crossing within a pixel of it (as the fits'
+    // own tolerance) so the set is not cut narrower than the crossings' scatter.
+    double ca = 0, cb = 0, crms = 0;
+    int cused = 0;
+    if (!robust_line_fit(wy_.data(), wx_.data(), ws_.data(), m, 4, tol, ca, cb, crms, cused)) return false;
+    for (int i = 0; i < m; ++i) {
+      const double r = double(wx_[std::size_t(i)]) - (ca + cb * double(wy_[std::size_t(i)]));
+      ws_[std::size_t(i)] = std::abs(r) <= double(tol) ? 1.0f : 0.0f;
+      wsi_[std::size_t(i)] = ws_[std::size_t(i)];
+    }
+    double a = 0, s = 0, rms = 0;
+    int used = 0;
+    if (!robust_line_fit(xs_.data(), ys_.data(), wsi_.data(), m, 4, 1.0f, a, s, rms, used)) return false;
+    box.edge_v0 = Scalar(a);
+    box.edge_slope = Scalar(s);
     double wa = 0, wb = 0;
     if (!robust_line_fit(wy_.data(), wx_.data(), ws_.data(), m, 4, float(mm_per_px), wa, wb, rms, used)) return false;
     box.edge_dxdy = Scalar(wb);
@@ -514,37 +574,126 @@ class DetectionCore {
   }
 
   /**
-   * @brief World y of the line's leading (downstream) end along three rows inside the
-   * line; empty when the end is at the ROI border (not in view).
+   * @brief World y of the line's leading (downstream) end, found in **depth**; empty when
+   * the end is not in view (at or beyond the ROI border: the stack is then `truncated`).
+   *
+   * On up to 16 rows of the box's middle half, walking downstream out of the line, the
+   * height step of the stack top (depth_step()). When the camera is downstream of the end
+   * face it sees that face in perspective: the step then lies on the face (any height on
+   * it has the face's y), so the crossing's ray meets the horizontal plane at the crossing's
+   * own level; otherwise the step is the occluding top edge, on the stack-top plane. The
+   * first version took a colour crossing and met the support plane when the face was
+   * seen; the colour boundary is the face's top edge whenever the face is as dark as the
+   * belt, which placed the end up to 26 mm short (docs/detection.md). Median over rows.
    */
-  std::optional<Scalar> leading_end(const cv::Mat& color, const EnvelopeBox<Scalar>& box) noexcept {
+  std::optional<Scalar> leading_end(const cv::Mat& depth, const EnvelopeBox<Scalar>& box) noexcept {
     const auto& b = box.pixel_bbox;
     const int u_end = downstream_u_ > 0 ? b[0] + b[2] - 1 : b[0];
     const int border = downstream_u_ > 0 ? roi_.x + roi_.width - 1 : roi_.x;
-    if (std::abs(u_end - border) <= 2 * kStride + 2) return std::nullopt;
-    Scalar acc[3];
+    const int reach = 3 * kStride;
+    if (std::abs(u_end - border) <= reach + 2) return std::nullopt;
+    const int u_in = u_end - downstream_u_ * reach;
+    const int u_out = u_end + downstream_u_ * reach;
+    if (u_in < 0 || u_in >= depth.cols || u_out < roi_.x || u_out >= roi_.x + roi_.width) return std::nullopt;
+    Scalar ys[16];
     int n = 0;
-    for (int k = 1; k <= 3; ++k) {
-      const int v = b[1] + b[3] * k / 4;
-      const int u_in = u_end - downstream_u_ * (3 * kStride);
-      const int u_out = u_end + downstream_u_ * (3 * kStride);
-      if (u_out < roi_.x || u_out >= roi_.x + roi_.width || u_in < 0 || u_in >= color.cols) continue;
-      const float c = crossing_along(color, v, u_in, 0, downstream_u_, std::abs(u_out - u_in) + 1, bgr(color, v, u_in),
-                                     bgr(color, v, u_out));
-      if (c < 0) continue;
-      const Scalar u = Scalar(u_in) + Scalar(downstream_u_) * Scalar(c);
-      // The end envelope's downstream face is seen when the camera is downstream of it:
-      // then the colour boundary is the face's foot on the support, else its top edge.
-      const auto top = on_top(box, u, Scalar(v));
-      if (!top) continue;
-      const bool face_seen = T_.translation().y() > top->y();
-      const auto p = face_seen ? pixel_on_plane(cam_, T_, u, Scalar(v), box.support_height) : top;
+    const int cv0 = b[1] + b[3] / 4, cv1 = b[1] + (3 * b[3]) / 4;
+    const int step_v = std::max(1, (cv1 - cv0) / 16);
+    for (int v = cv0; v < cv1 && n < 16; v += step_v) {
+      float level = 0;
+      const float k = depth_step(depth, box, v, u_in, 0, downstream_u_, 2 * reach, level);
+      if (k < 0) continue;
+      const Scalar u = Scalar(u_in) + Scalar(downstream_u_) * Scalar(k);
+      auto p = on_top(box, u, Scalar(v));
       if (!p) continue;
-      acc[n++] = p->y();
+      // End face (normal +y_W downstream) seen when the camera is downstream of it.
+      if (T_.translation().y() > p->y()) p = pixel_on_plane(cam_, T_, u, Scalar(v), Scalar(level));
+      if (!p) continue;
+      ys[n++] = p->y();
     }
     if (n == 0) return std::nullopt;
-    std::sort(acc, acc + n);
-    return acc[n / 2];
+    std::nth_element(ys, ys + n / 2, ys + n);
+    return ys[n / 2];
+  }
+
+  /**
+   * @brief Sub-pixel index along a pixel walk (v0, u0) + k·(dv, du), k = 0…steps, where the
+   * surface height (from depth) steps down from the stack top; -1 when there is none.
+   *
+   * The first crossing of the global mid level between stack top and support, then again
+   * at the middle between the levels seen 4–6 px either side of it: the depth sensor blurs
+   * the step, so only the local mid level is unbiased when the surface beyond is not the
+   * support (a rail). The sub-pixel crossing is interpolated between the two pixels around
+   * the step. @p level receives the height level of the crossing (m).
+   */
+  float depth_step(const cv::Mat& depth, const EnvelopeBox<Scalar>& box, int v0, int u0, int dv, int du, int steps,
+                   float& level_out) const noexcept {
+    const int v1 = v0 + dv * steps, u1 = u0 + du * steps;
+    if (v0 < 0 || v0 >= depth.rows || v1 < 0 || v1 >= depth.rows || u0 < 0 || u0 >= depth.cols || u1 < 0 ||
+        u1 >= depth.cols)
+      return -1.0f;
+    const float mid = 0.5f * float(box.top_height + box.support_height);
+    const float tz = float(T_.translation().z());
+    const float ds = float(depth_scale_);
+    const Eigen::Matrix<Scalar, 1, 3> rz = T_.linear().row(2);
+    // The ray's height coefficient varies smoothly along the short walk: interpolate it
+    // between the walk's ends (two lens inversions per walk instead of one per pixel).
+    const auto r0 = cam_.pixel_to_ray(Eigen::Matrix<Scalar, 2, 1>(Scalar(u0), Scalar(v0)));
+    const auto r1 = cam_.pixel_to_ray(Eigen::Matrix<Scalar, 2, 1>(Scalar(u1), Scalar(v1)));
+    if (!r0 || !r1) return -1.0f;
+    const float a0 = float(rz.dot(*r0)), a1 = float(rz.dot(*r1));
+    auto height = [&](int k, float& h) {
+      const std::uint16_t raw = depth.at<std::uint16_t>(v0 + dv * k, u0 + du * k);
+      if (raw == 0) return false;
+      const float a = a0 + (a1 - a0) * float(k) / float(steps);
+      h = tz + a * float(raw) * ds;
+      return true;
+    };
+    auto cross = [&](int k_from, int k_to, float level) {
+      float hp = 0;
+      int kp = -1;
+      for (int k = std::max(0, k_from); k <= std::min(steps, k_to); ++k) {
+        float h = 0;
+        if (!height(k, h)) continue;  // a hole: bridge it to the next valid pixel
+        if (kp >= 0 && hp > level && h <= level) {
+          const float f = (hp - level) / (hp - h);
+          return float(kp) + float(k - kp) * std::min(std::max(f, 0.0f), 1.0f);
+        }
+        if (h > level) {
+          hp = h;
+          kp = k;
+        } else if (kp < 0) {
+          return -1.0f;  // starts below the level: not the line top
+        }
+      }
+      return -1.0f;
+    };
+    auto level_median = [&](int k_from, int k_to, float& out_h) {
+      float vals[8];
+      int m = 0;
+      for (int k = std::max(0, k_from); k <= std::min(steps, k_to) && m < 8; ++k) {
+        float h = 0;
+        if (height(k, h)) vals[m++] = h;
+      }
+      if (m == 0) return false;
+      std::nth_element(vals, vals + m / 2, vals + m);
+      out_h = vals[m / 2];
+      return true;
+    };
+    float crossing = cross(0, steps, mid);
+    if (crossing < 0) return -1.0f;
+    level_out = mid;
+    const int kc = int(crossing);
+    float h_top = 0, h_beyond = 0;
+    if (level_median(kc - 6, kc - 4, h_top) && level_median(kc + 5, kc + 7, h_beyond) && h_top > h_beyond) {
+      const float lv = 0.5f * (h_top + h_beyond);
+      const float refined = cross(kc - 4, kc + 5, lv);
+      if (refined >= 0) {
+        crossing = refined;
+        level_out = lv;
+      }
+    }
+    return crossing;
   }
 
   /**
@@ -570,69 +719,13 @@ class DetectionCore {
     if (v_out < 0 || v_out >= depth.rows || v_in < 0 || v_in >= depth.rows) return 0;
     const int steps = std::abs(v_out - v_in);
     const float mid = 0.5f * float(box.top_height + box.support_height);
-    const float tz = float(T_.translation().z());
-    const float ds = float(depth_scale_);
-    const Eigen::Matrix<Scalar, 1, 3> rz = T_.linear().row(2);
     Scalar xs[16];
     int n = 0;
     const int cu0 = b[0] + b[2] / 4, cu1 = b[0] + (3 * b[2]) / 4;
     const int step_u = std::max(1, (cu1 - cu0) / 16);
     for (int u = cu0; u < cu1 && n < 16; u += step_u) {
-      // The ray's height coefficient varies smoothly along the short walk: interpolate it
-      // between the walk's ends (two lens inversions per column instead of one per pixel).
-      const auto r0 = cam_.pixel_to_ray(Eigen::Matrix<Scalar, 2, 1>(Scalar(u), Scalar(v_in)));
-      const auto r1 = cam_.pixel_to_ray(Eigen::Matrix<Scalar, 2, 1>(Scalar(u), Scalar(v_out)));
-      if (!r0 || !r1) continue;
-      const float a0 = float(rz.dot(*r0)), a1 = float(rz.dot(*r1));
-      auto height = [&](int k, float& h) {
-        const std::uint16_t raw = depth.at<std::uint16_t>(v_in - notch_v_ * k, u);
-        if (raw == 0) return false;
-        const float a = a0 + (a1 - a0) * float(k) / float(steps);
-        h = tz + a * float(raw) * ds;
-        return true;
-      };
-      // The first crossing of the global mid level, then again at the middle between the
-      // levels seen 4–6 px either side of it: the depth sensor blurs the step, so only the
-      // local mid level is unbiased when the surface beyond is not the support (a rail).
-      auto cross = [&](int k_from, int k_to, float level) {
-        float hp = 0;
-        int kp = -1;
-        for (int k = std::max(0, k_from); k <= std::min(steps, k_to); ++k) {
-          float h = 0;
-          if (!height(k, h)) continue;  // a hole: bridge it to the next valid pixel
-          if (kp >= 0 && hp > level && h <= level) {
-            const float f = (hp - level) / (hp - h);
-            return float(kp) + float(k - kp) * std::min(std::max(f, 0.0f), 1.0f);
-          }
-          if (h > level) {
-            hp = h;
-            kp = k;
-          } else if (kp < 0) {
-            return -1.0f;  // starts below the level: not the line top
-          }
-        }
-        return -1.0f;
-      };
-      auto level_median = [&](int k_from, int k_to, float& out_h) {
-        float vals[8];
-        int m = 0;
-        for (int k = std::max(0, k_from); k <= std::min(steps, k_to) && m < 8; ++k) {
-          float h = 0;
-          if (height(k, h)) vals[m++] = h;
-        }
-        if (m == 0) return false;
-        std::nth_element(vals, vals + m / 2, vals + m);
-        out_h = vals[m / 2];
-        return true;
-      };
-      float crossing = cross(0, steps, mid);
-      if (crossing < 0) continue;
-      const int kc = int(crossing);
-      float h_top = 0, h_beyond = 0;
-      if (level_median(kc - 6, kc - 4, h_top) && level_median(kc + 5, kc + 7, h_beyond) && h_top > h_beyond) {
-        const float refined = cross(kc - 4, kc + 5, 0.5f * (h_top + h_beyond));
-        if (refined >= 0) crossing = refined;
-      }
+      float level = 0;
+      const float crossing = depth_step(depth, box, v_in, u, -notch_v_, 0, steps, level);
       if (crossing < 0) continue;
       const Scalar v = Scalar(v_in) - Scalar(notch_v_) * Scalar(crossing);
       auto p = on_top(box, Scalar(u), v);
@@ -667,7 +760,7 @@ class DetectionCore {
   std::vector<std::vector<cv::Point>> contours_;
   Deprojector<Scalar> deproj_;
   PlaneFitResult<Scalar> plane_{};
-  std::array<float, 1024> xs_{}, ys_{}, ws_{}, wx_{}, wy_{};
+  std::array<float, 1024> xs_{}, ys_{}, ws_{}, wsi_{}, wx_{}, wy_{}, rs_{};
   int downstream_u_ = 1;
   int notch_v_ = -1;
 };

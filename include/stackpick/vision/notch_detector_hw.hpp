@@ -236,6 +236,9 @@ class HardwareNotchDetector {
     // Steps 4–5: adaptive threshold and row scan.
     runs_.clear();
     float contrast_max = 0;
+    // Support in depth: below a fifth of the way up to the stack tops (the depth noise is
+    // millimetres, the stack height a decimetre).
+    const float belt_max = float(box.support_height + Scalar(0.2) * (box.top_height - box.support_height));
     for (int k = 0; k < nscan; ++k) {
       const int n = iso_.width;
       if (n > kMaxRow) return DetectionStatus::NotchSideOutOfView;
@@ -247,15 +250,28 @@ class HardwareNotchDetector {
         if (rowv_[std::size_t(i)] >= 0) ++valid;
       }
       if (valid < 16) continue;
-      // Local belt colour: running median every kStep px over a window wider than any notch.
+      // Which scan-row pixels are the support in depth (the belt, glare included): the
+      // notches' faces, seen in perspective, stand up to a stack long in the band next to
+      // the line and are not belt, whatever their colour.
+      for (int i = 0; i < n; ++i) {
+        const int r = rowv_[std::size_t(i)];
+        float h = 0;
+        belt_[std::size_t(i)] = r >= 0 && core_.height_at(depth, iso_.x + i, r, h) && h <= belt_max;
+      }
+      // Local belt colour: running median every kStep px over a window wider than any notch,
+      // of the pixels that are support in depth (all of them where too few are).
       const int half = int(std::ceil(double(max_width_px(box, uc)) + 8));
       const int nsamp = (n + kStep - 1) / kStep;
       for (int s = 0; s < nsamp; ++s) {
         const int ic = std::min(s * kStep, n - 1);
+        const int i0 = std::max(0, ic - half), i1 = std::min(n - 1, ic + half);
+        int nb = 0;
+        for (int i = i0; i <= i1; i += 2) nb += belt_[std::size_t(i)] ? 1 : 0;
+        const bool only_belt = nb >= kMinBelt;
         int m = 0;
-        for (int i = std::max(0, ic - half); i <= std::min(n - 1, ic + half); i += 2) {
+        for (int i = i0; i <= i1; i += 2) {
           const int r = rowv_[std::size_t(i)];
-          if (r < 0) continue;
+          if (r < 0 || (only_belt && !belt_[std::size_t(i)])) continue;
           const cv::Vec3b& px = f_.at<cv::Vec3b>(r, iso_.x + i);
           for (int c = 0; c < 3; ++c) med_[std::size_t(c)][std::size_t(m)] = float(px[c]);
           if (++m >= kMedMax) break;
@@ -293,7 +309,15 @@ class HardwareNotchDetector {
           d2 += d * d;
         }
         score_[std::size_t(i)] = std::sqrt(d2);
-        if ((i & 3) == 0 && m < kMedMax) med_[0][std::size_t(m++)] = score_[std::size_t(i)];
+        if ((i & 3) == 0 && m < kMedMax && belt_[std::size_t(i)]) med_[0][std::size_t(m++)] = score_[std::size_t(i)];
+      }
+      // The noise scale from the support pixels only: on a short piece of line the
+      // notches' faces can cover most of a scan row, which put the median score (and so
+      // the threshold) above the notches themselves. Too few: all pixels (as before).
+      if (m < kMinBelt) {
+        m = 0;
+        for (int i = 0; i < n && m < kMedMax; i += 4)
+          if (rowv_[std::size_t(i)] >= 0) med_[0][std::size_t(m++)] = score_[std::size_t(i)];
       }
       if (m == 0) continue;
       std::nth_element(med_[0].begin(), med_[0].begin() + m / 2, med_[0].begin() + m);
@@ -362,7 +386,7 @@ class HardwareNotchDetector {
     std::sort(out.notches.begin(), out.notches.end(),
               [](const Notch<Scalar>& a, const Notch<Scalar>& b) { return a.world.y() > b.world.y(); });
     // Thesis 4.3: stack dimensions.
-    const auto lead = core_.leading_end(color, box);
+    const auto lead = core_.leading_end(depth, box);
     const Scalar length = core_.line_length(depth, box);
     fill_stack_dimensions(out, core_.camera(), core_.world_T_camera(), Scalar(core_.cell().envelope_thickness), length,
                           lead, core_.downstream_u());
@@ -568,6 +592,7 @@ class HardwareNotchDetector {
   static constexpr int kMedMax = 512;
   static constexpr int kMaxFit = 256;
   static constexpr int kMaxProfile = 512;
+  static constexpr int kMinBelt = 8;
 
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;
@@ -577,6 +602,7 @@ class HardwareNotchDetector {
   std::vector<Candidate> cands_;
   std::array<int, kMaxRow> rowv_{};
   std::array<float, kMaxRow> score_{};
+  std::array<bool, kMaxRow> belt_{};
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> bg_{};
   std::array<float, kMaxRow / kStep + 2> contrast_{};
   std::array<std::array<float, kMedMax>, 3> med_{};

@@ -208,7 +208,7 @@ class EdgeNotchDetector {
     }
     std::sort(out.notches.begin(), out.notches.end(),
               [](const Notch<Scalar>& a, const Notch<Scalar>& b) { return a.world.y() > b.world.y(); });
-    const auto lead = core_.leading_end(color, box);
+    const auto lead = core_.leading_end(depth, box);
     const Scalar length = core_.line_length(depth, box);
     fill_stack_dimensions(out, cam, T, Scalar(core_.cell().envelope_thickness), length, lead, core_.downstream_u());
     return DetectionStatus::Ok;

@@ -2,7 +2,9 @@
 // five belt speeds (Table 6.2) after 1 s and 3 s of frames, beside the thesis's
 // consecutive-frame method on the same frames; prediction 2 s ahead; a stopped belt;
 // uncertainty calibration; a belt that starts; clutter; float.
+#include <cmath>
 #include <cstdio>
+#include <random>
 #include <set>
 #include <type_traits>
 
@@ -223,6 +225,51 @@ TEST_CASE("prediction: unknown IDs and no estimate give nullopt; a deleted track
   CHECK(p->from_fit);
   CHECK((p->position - gen.truth(k, t + 2.0)).norm() < 0.003);  // includes 1.3 mm height noise
   CHECK(std::abs(p->position.y() - gen.truth(k, t + 2.0).y()) < 4 * p->sigma.y());
+}
+
+// The failure found on rendered sequences (docs/tracking.md): while one notch crossed part
+// of the image, every other detection of it came out 1-5 mm downstream. Its slope then
+// disagrees with the belt's, the track is excluded, and it used to be predicted from its
+// last measurement, which carried the glitch 2 s ahead (3.3 mm). Here: six notches with
+// 0.2 mm noise; from 0.5 s on, notch 2's detections alternate +0.7 mm and a ramp to +4 mm.
+TEST_CASE("prediction: a track excluded for a run of biased detections is predicted from its samples, "
+          "not from its last one", "[tracking][estimator]") {
+  const double v = 0.017, spacing = 0.155;
+  std::mt19937_64 rng(2024);
+  std::normal_distribution<double> noise(0.0, 0.0002);
+  ConveyorEstimatord est;
+  const auto truth = [&](int k, double t) { return Eigen::Vector3d(0.67, 0.3 - k * spacing + v * t, 0.105); };
+  std::vector<NotchMeasurementd> m(6);
+  double t = 0;
+  for (int i = 0; i <= 31; ++i) {  // 1 s; the last frame is a glitched one
+    t = i / 30.0;
+    for (int k = 0; k < 6; ++k) {
+      m[static_cast<std::size_t>(k)].world =
+          truth(k, t) + Eigen::Vector3d(noise(rng), noise(rng), 5 * noise(rng));
+      if (k == 2 && t > 0.5) m[2].world.y() += i % 2 == 0 ? 0.0007 : 0.001 + 0.006 * (t - 0.5);
+    }
+    REQUIRE(est.update(NotchFramed{t, m.data(), m.size()}) == TrackingStatus::Ok);
+  }
+  REQUIRE(est.estimate());
+  CHECK(est.estimate()->rejected_tracks == 1);
+  CHECK_THAT(est.estimate()->velocity.speed, Catch::Matchers::WithinRel(v, 0.005));
+  const TrackedNotch<double>& a = est.tracker().associations()[2];
+  REQUIRE(a.confirmed);
+  CHECK(a.measurement.world.y() - truth(2, t).y() > 0.003);  // the last detection is 4 mm off
+  const auto p = est.predict(a.track_id, t + 2.0);
+  REQUIRE(p);
+  CHECK(!p->from_fit);
+  const Eigen::Vector3d err = p->position - truth(2, t + 2.0);
+  INFO("prediction error " << 1e3 * err.transpose() << " mm, sigma " << 1e3 * p->sigma.transpose() << " mm");
+  CHECK(std::hypot(err.x(), err.y()) < 0.001);
+  CHECK(std::abs(err.y()) < 3 * p->sigma.y());
+  // A prediction is never more certain than the detector's slowly varying bias.
+  const ConveyorEstimatorParamsd defaults;
+  for (const TrackedNotch<double>* b = est.tracker().associations(); b != est.tracker().associations() + 6; ++b) {
+    const auto q = est.predict(b->track_id, t + 2.0);
+    REQUIRE(q);
+    CHECK((q->sigma.array() >= defaults.position_bias.array()).all());
+  }
 }
 
 TEST_CASE("adapters to the pick planner's plain inputs", "[tracking][estimator]") {

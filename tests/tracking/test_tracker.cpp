@@ -201,6 +201,9 @@ TEST_CASE("invalid parameters throw InvalidArgument naming the member", "[tracki
   e.belt_direction.setZero();
   CHECK_THROWS_WITH(ConveyorEstimatord(e), StartsWith("params.belt_direction:"));
   e = ConveyorEstimatorParamsd();
+  e.position_bias.y() = -1e-4;
+  CHECK_THROWS_WITH(ConveyorEstimatord(e), StartsWith("params.position_bias:"));
+  e = ConveyorEstimatorParamsd();
   e.tracker.max_speed = -1;
   try {
     ConveyorEstimatord bad(e);

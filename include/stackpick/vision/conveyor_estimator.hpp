@@ -166,6 +166,13 @@ struct ConveyorEstimatorParams {
   /// Added to 4·σ_v when widening the tracker's gate with the estimated velocity (m/s):
   /// room for the belt to speed up between frames.
   Scalar gate_speed_margin = Scalar(0.005);
+  /// Per-axis 1σ (m, W axes) of the detector's slowly varying, position-dependent
+  /// localisation error: the part that does not average out over frames (a notch keeps
+  /// much the same error while it crosses a few pixels). Defaults: the hardware
+  /// detector's accuracy bars (docs/detection.md): 0.5 mm across the belt, 0.3 mm mean
+  /// along it, 1 mm in height. A predicted position (predict()) is never reported more
+  /// certain than this, however many samples its track has. Zero: the white-noise model.
+  Vector3<Scalar> position_bias = Vector3<Scalar>(Scalar(0.0005), Scalar(0.0003), Scalar(0.001));
 };
 using ConveyorEstimatorParamsd = ConveyorEstimatorParams<double>;  ///< double precision
 using ConveyorEstimatorParamsf = ConveyorEstimatorParams<float>;   ///< single precision
@@ -216,6 +223,8 @@ void validate(const ConveyorEstimatorParams<Scalar>& p) {
   detail::validate_belt_frame(p.belt_direction, p.belt_normal);
   STACKPICK_CHECK(std::isfinite(p.gate_speed_margin) && p.gate_speed_margin >= Scalar(0),
                   "params.gate_speed_margin", "must be finite and >= 0");
+  STACKPICK_CHECK(detail::all_finite(p.position_bias) && (p.position_bias.array() >= Scalar(0)).all(),
+                  "params.position_bias", "must be finite and >= 0 on every axis");
 }
 
 namespace detail {
@@ -253,6 +262,17 @@ void finish_velocity(ConveyorVelocity<Scalar>& out, const Vector3<Scalar>& v, co
   out.direction = out.moving ? V3(out.velocity / norm) : e1;
   out.speed = out.moving ? norm : x;
   out.speed_std = std::sqrt(std::max(Scalar(0), out.direction.dot(out.covariance * out.direction)));
+}
+
+/// Median of the first @p n values of @p v (reorders them); n ≥ 1. The mean of the two
+/// middle values for even n, so two samples give their mean.
+template <typename Scalar>
+Scalar median_in_place(Scalar* v, std::size_t n) noexcept {
+  const std::size_t mid = n / 2;
+  std::nth_element(v, v + mid, v + n);
+  const Scalar upper = v[mid];
+  if (n % 2 == 1) return upper;
+  return (*std::max_element(v, v + mid) + upper) / Scalar(2);
 }
 
 }  // namespace detail
@@ -353,10 +373,16 @@ class ConveyorEstimator {
    * @brief Predicts where notch @p track_id will be (or was) at @p time.
    *
    * v is the in-plane velocity (ConveyorVelocity::velocity): a notch on the belt does not
-   * move along the belt normal. For a track in the fit: p̄ᵢ + v·(time − t̄ᵢ) with per-axis variance
-   * scale²/Σwᵢ + (time − t̄ᵢ)²·var(v) (the offset at the track's weighted mean time and
-   * v are uncorrelated). Otherwise (tentative, excluded or too short): last measurement
-   * + v·Δt with variance σ² + Δt²·var(v). Assumes the belt keeps its speed.
+   * move along the belt normal. For a track in the fit: p̄ᵢ + v·(time − t̄ᵢ) with per-axis
+   * variance scale²/Σwᵢ + bias² + (time − t̄ᵢ)²·var(v) (the offset at the track's weighted
+   * mean time and v are uncorrelated; bias = params().position_bias, which more samples do
+   * not reduce). Otherwise (tentative, excluded from the fit as not moving with the belt,
+   * or left the view): the same line through the median of the track's own samples
+   * moved with v, pₖ − v·(tₖ − t̄), with variance (1.2533·s)²/n + bias² + (time − t̄)²·var(v),
+   * s the larger of the samples' σ and their robust spread. The median, not the last
+   * sample: a track is excluded precisely when a run of its samples is off (a detector
+   * glitch while the notch crosses part of the image), and its last sample may be one.
+   * Assumes the belt keeps its speed.
    * @param[in] track_id a live track's ID, or a deleted one still in the window
    * @param[in] time     any time (s), on the clock of the frame timestamps
    * @return nullopt when the ID is unknown or no velocity estimate exists yet
@@ -365,6 +391,7 @@ class ConveyorEstimator {
     if (!estimate_ || track_id == 0 || !std::isfinite(time)) return std::nullopt;
     const ConveyorVelocity<Scalar>& ve = estimate_->velocity;
     const Vector3Type var_v = ve.covariance.diagonal();
+    const Array3 bias2 = params_.position_bias.array().square();
     Prediction p;
     p.track_id = track_id;
     p.time = time;
@@ -373,28 +400,33 @@ class ConveyorEstimator {
       for (int a = 0; a < 3; ++a) {
         const Scalar dt = Scalar(time - t_fit_) - h.tm[a];
         p.position[a] = h.ref[a] + h.pm[a] + ve.velocity[a] * dt;
-        p.sigma[a] = std::sqrt(scale2_[a] / h.W[a] + dt * dt * var_v[a]);
+        p.sigma[a] = std::sqrt(scale2_[a] / h.W[a] + bias2[a] + dt * dt * var_v[a]);
       }
       p.from_fit = true;
       return p;
     }
-    Vector3Type last, sig;
-    double last_t = 0.0;
-    if (const NotchTrack<Scalar>* tr = tracker_.find(track_id)) {
-      last = tr->position;
-      sig = tr->sigma;
-      last_t = tr->last_seen;
-    } else {
-      const History* h = find_history(track_id);
-      if (h == nullptr || h->size == 0) return std::nullopt;
-      const Sample& s = sample(*h, h->size - 1);
-      last = s.p;
-      sig = s.w.cwiseInverse().cwiseSqrt();
-      last_t = s.t;
+    const History* h = find_history(track_id);
+    if (h == nullptr || h->size == 0) return std::nullopt;
+    const std::size_t n = h->size;
+    double t_mean = 0.0;
+    for (std::size_t k = 0; k < n; ++k) t_mean += sample(*h, k).t - sample(*h, 0).t;
+    t_mean = sample(*h, 0).t + t_mean / double(n);
+    std::array<Scalar, kHistoryCapacity> off;
+    const Scalar dt = Scalar(time - t_mean);
+    for (int a = 0; a < 3; ++a) {
+      Scalar sigma2 = Scalar(0);
+      for (std::size_t k = 0; k < n; ++k) {
+        const Sample& s = sample(*h, k);
+        off[k] = s.p[a] - h->ref[a] - ve.velocity[a] * Scalar(s.t - t_mean);
+        sigma2 += Scalar(1) / s.w[a];
+      }
+      const Scalar med = detail::median_in_place(off.data(), n);
+      for (std::size_t k = 0; k < n; ++k) off[k] = std::abs(off[k] - med);
+      const Scalar spread = n >= 3 ? Scalar(1.4826) * detail::median_in_place(off.data(), n) : Scalar(0);
+      const Scalar s_a = std::max(std::sqrt(sigma2 / Scalar(n)), spread);
+      p.position[a] = h->ref[a] + med + ve.velocity[a] * dt;
+      p.sigma[a] = std::sqrt(detail::square(Scalar(1.2533) * s_a) / Scalar(n) + bias2[a] + dt * dt * var_v[a]);
     }
-    const Scalar dt = Scalar(time - last_t);
-    p.position = last + ve.velocity * dt;
-    p.sigma = (sig.array().square() + dt * dt * var_v.array()).sqrt().matrix();
     p.from_fit = false;
     return p;
   }
@@ -606,7 +638,10 @@ class ConveyorEstimator {
           s.inlier = mask;
         }
       }
-      // Track consistency: exclude the worst disagreeing track, re-admit agreeing ones.
+      // Track consistency: exclude the worst disagreeing track, re-admit agreeing ones. On
+      // purely statistical σ, deliberately: a genuine notch whose detections carry a
+      // position-dependent bias is then excluded too, which measured better than keeping
+      // it (docs/tracking.md, "Measured on simulator sequences"); predict() copes with it.
       History* worst = nullptr;
       Scalar worst_z = params_.track_threshold;
       for (History& h : hist_) {

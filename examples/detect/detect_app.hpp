@@ -238,6 +238,10 @@ inline int run_detect(int argc, const char* const* argv, std::ostream& out, std:
     } catch (const InvalidArgument& e) {
       // load_camera_file names "<file>: <field>" already.
       throw InputError(e.what());
+    } catch (const std::exception& e) {
+      // OpenCV's parser throws std::length_error for some malformed files (an empty key
+      // in a nested map); load_camera_file passes it on (tests/fuzz/regressions).
+      throw InputError(camera_path + ": cannot parse the file (" + e.what() + ")");
     }
     if (cam.depth_intrinsics)
       throw InputError(camera_path + ": depth_camera_matrix: a separate depth stream; register depth to colour first");

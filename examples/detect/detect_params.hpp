@@ -54,19 +54,8 @@ inline cv::Rect rect(const cv::FileNode& n, const std::string& file, const std::
   return cv::Rect(v[0], v[1], v[2], v[3]);
 }
 
-}  // namespace detect_params_detail
-
-/// Loads and checks a parameter file. @throws stackpick::InvalidArgument "<file>: <key>".
-inline ExampleDetectParams load_detect_params(const std::string& file) {
-  using namespace detect_params_detail;
-  ExampleDetectParams p;
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(file, cv::FileStorage::READ)) fail(file, "file", "cannot be opened");
-  } catch (const cv::Exception&) {
-    fail(file, "file", "is not valid YAML/JSON for cv::FileStorage");
-  }
-  const cv::FileNode root = fs.root();
+/// Reads the sections of @p root into @p p (see the file comment).
+inline void read_sections(const cv::FileNode& root, const std::string& file, ExampleDetectParams& p) {
   for (const cv::FileNode& sec : root) {
     const std::string name = sec.name();
     if (name == "roi") {
@@ -126,6 +115,32 @@ inline ExampleDetectParams load_detect_params(const std::string& file) {
     } else {
       fail(file, name, "unknown section (hardware, edges, cell, roi)");
     }
+  }
+}
+
+}  // namespace detect_params_detail
+
+/// Loads and checks a parameter file. @throws stackpick::InvalidArgument "<file>: <key>".
+inline ExampleDetectParams load_detect_params(const std::string& file) {
+  using namespace detect_params_detail;
+  ExampleDetectParams p;
+  // OpenCV's parser reports some malformed files with cv::Exception, others with
+  // std::length_error (an empty key, ": 50") and some only when the tree is walked
+  // (FileNode::name() of a damaged map): tests/fuzz/regressions/detect_params.
+  cv::FileStorage fs;
+  bool opened = false;
+  try {
+    opened = fs.open(file, cv::FileStorage::READ);
+  } catch (const std::exception&) {
+    fail(file, "file", "is not valid YAML/JSON for cv::FileStorage");
+  }
+  if (!opened) fail(file, "file", "cannot be opened");
+  try {
+    read_sections(fs.root(), file, p);
+  } catch (const stackpick::InvalidArgument&) {
+    throw;
+  } catch (const std::exception&) {
+    fail(file, "file", "is not valid YAML/JSON for cv::FileStorage");
   }
   try {
     stackpick::validate(p.hw);

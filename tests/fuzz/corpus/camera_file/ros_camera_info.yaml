@@ -1,0 +1,17 @@
+%YAML:1.0
+---
+# ROS camera_info style matrices (maps with rows/cols/data, no !!opencv-matrix tag).
+image_width: 640
+image_height: 480
+camera_name: test_camera
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [ 525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0 ]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [ 0.1, -0.2, 0.001, -0.002, 0.05 ]
+depth_scale: 0.0001
+world_T_camera: [ 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0.5, 0., 0., 0., 1. ]

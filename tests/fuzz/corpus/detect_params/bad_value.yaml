@@ -1,0 +1,4 @@
+%YAML:1.0
+---
+hardware:
+  gaussian_ksize: 4

@@ -1,0 +1,105 @@
+// libFuzzer target: load_camera_file() on arbitrary bytes (YAML, JSON or XML as
+// cv::FileStorage detects it). Bad input must be stackpick::InvalidArgument naming the
+// file; a file that loads must satisfy the loader's documented guarantees and survive a
+// save/load round trip unchanged.
+#include <cmath>
+#include <climits>
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+
+#include <opencv2/core/utils/logger.hpp>
+
+#include <stackpick/vision/camera_file.hpp>
+
+#include "fuzz_support.hpp"
+
+namespace {
+
+void check_intrinsics(const stackpick::CameraIntrinsicsd& k) {
+  STACKPICK_FUZZ_REQUIRE(k.width > 0 && k.height > 0);
+  STACKPICK_FUZZ_REQUIRE(std::isfinite(k.fx) && k.fx > 0 && std::isfinite(k.fy) && k.fy > 0);
+  STACKPICK_FUZZ_REQUIRE(std::isfinite(k.cx) && std::isfinite(k.cy));
+  for (double c : k.coeffs) STACKPICK_FUZZ_REQUIRE(std::isfinite(c));
+}
+
+/// Known findings in camera_file.hpp (docs/reliability.md; inputs in
+/// tests/fuzz/regressions/camera_file), skipped here until read_matrix_node() is fixed so
+/// the fuzzer keeps looking for other bugs; STACKPICK_FUZZ_NO_GUARD=1 turns the guard off
+/// and the regression inputs then show them:
+/// 1. an `!!opencv-matrix` whose rows/cols are not plain small integers makes
+///    cv::FileNode >> cv::Mat allocate rows x cols (48 GB seen) before any check;
+/// 2. a ROS-style {rows, cols, data} map with a huge rows or cols overflows the int
+///    product rows * cols (signed overflow, UB) in the size check; a non-numeric
+///    rows/cols reads as INT_MAX (OpenCV's FileNode -> int), so "cols: x" does it too;
+/// 3. an empty key inside a nested map ("  : 50") makes cv::FileStorage::open() throw
+///    std::length_error, which load_camera_file() lets through (it catches cv::Exception).
+bool matrix_headers_guarded(const std::string& path) {
+  static const bool off = std::getenv("STACKPICK_FUZZ_NO_GUARD") != nullptr;
+  if (off) return true;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened() || !fs.root().isMap()) return true;
+    for (const cv::FileNode& n : fs.root()) {
+      if (!n.isMap()) continue;
+      const cv::FileNode r = n["rows"], c = n["cols"];
+      if (!n["dt"].isNone()) {
+        if (!r.isInt() || !c.isInt()) return false;
+        const long long rows = int(r), cols = int(c);
+        if (rows < 0 || cols < 0 || rows * cols > 64) return false;
+      } else if (!r.isNone() && !c.isNone()) {
+        // int() of a non-number is INT_MAX in OpenCV: a string "cols" overflows too.
+        const long long prod = static_cast<long long>(int(r)) * int(c);
+        if (prod > INT_MAX || prod < INT_MIN) return false;
+      }
+    }
+  } catch (const cv::Exception&) {
+  } catch (const std::exception&) {
+    return false;  // finding 3
+  }
+  return true;
+}
+
+bool same(const stackpick::CameraIntrinsicsd& a, const stackpick::CameraIntrinsicsd& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
+         a.model == b.model && a.coeffs == b.coeffs;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size > 8192) return -1;
+  if (stackpick_fuzz::opencv_yaml_hang_suspect(data, size)) return -1;  // camera files are a few hundred bytes
+  auto& s = stackpick_fuzz::scratch();
+  const std::string path = s.write("camera", data, size);
+  if (!matrix_headers_guarded(path)) return -1;
+  stackpick::CameraFile cam;
+  try {
+    cam = stackpick::load_camera_file(path);
+  } catch (const stackpick::InvalidArgument& e) {
+    STACKPICK_FUZZ_REQUIRE(e.argument().rfind(path, 0) == 0);  // the message names the file
+    return 0;
+  }
+  check_intrinsics(cam.intrinsics);
+  STACKPICK_FUZZ_REQUIRE(std::isfinite(cam.depth_scale) && cam.depth_scale > 0);
+  STACKPICK_FUZZ_REQUIRE(cam.world_T_camera.matrix().allFinite());
+  STACKPICK_FUZZ_REQUIRE(cam.depth_intrinsics.has_value() == cam.color_T_depth.has_value());
+  if (cam.depth_intrinsics) check_intrinsics(*cam.depth_intrinsics);
+
+  // Round trip: what loaded saves, and the saved file loads to the same values (the
+  // pose re-orthonormalised once may move by rounding only).
+  const std::string out = s.path(size % 2 ? "round.json" : "round.yaml");
+  stackpick::save_camera_file(out, cam);
+  const stackpick::CameraFile back = stackpick::load_camera_file(out);
+  STACKPICK_FUZZ_REQUIRE(same(cam.intrinsics, back.intrinsics));
+  STACKPICK_FUZZ_REQUIRE(cam.depth_scale == back.depth_scale);
+  STACKPICK_FUZZ_REQUIRE((cam.world_T_camera.matrix() - back.world_T_camera.matrix()).cwiseAbs().maxCoeff() < 1e-9);
+  STACKPICK_FUZZ_REQUIRE(back.depth_intrinsics.has_value() == cam.depth_intrinsics.has_value());
+  if (cam.depth_intrinsics) STACKPICK_FUZZ_REQUIRE(same(*cam.depth_intrinsics, *back.depth_intrinsics));
+  return 0;
+}

@@ -121,6 +121,33 @@ TEST_CASE("the retract frame is inclined with the box", "[pick][zigzag]") {
   CHECK_THAT(leg.base_twist().linear().z(), WithinAbs(0.01 * std::cos(0.3785), 1e-15));
 }
 
+TEST_CASE("the zig-zag ends when the jaw tip clears the placed stack's top edge", "[pick][zigzag]") {
+  // Closed form: the tool point (jaw tip) is released grasp_depth below the stack top;
+  // retracting the clear distance along R_z puts it `margin` above the top edge, at the
+  // box point of depth (L3 − floor_clearance − envelope height) − margin below the rim.
+  const InclinedBoxd box;
+  const EnvelopeGeometryd env;
+  const PlaceParamsd pp;
+  for (double filled : {0.0, 0.1136, 0.4}) {
+    const PlacePosesd pl = place_poses(box, filled, env, pp);
+    const Posed R = zigzag_frame(box, pl.place);
+    ZigzagParamsd z;
+    z.distance = zigzag_clear_distance(pp.grasp_depth, 0.005);
+    CHECK_THAT(z.distance, WithinAbs(0.075, 1e-15));
+    CHECK_THAT(zigzag_duration(z), WithinAbs(7.5, 1e-12));
+    const Eigen::Vector3d end = R * zigzag_offset(z, zigzag_duration(z));
+    const double top_depth = box.height - pp.floor_clearance - env.height;
+    const Eigen::Vector3d expect = box_point(box, filled, top_depth - 0.005);
+    // along B_x and B_z exactly; across (B_y) the triangle wave's phase at 7.5 s
+    const Eigen::Matrix3d B = box_rotation(box);
+    CHECK_THAT((end - expect).dot(B.col(0)), WithinAbs(0.0, 1e-12));
+    CHECK_THAT((end - expect).dot(B.col(2)), WithinAbs(0.0, 1e-12));
+    CHECK(std::abs((end - expect).dot(B.col(1))) <= z.amplitude + 1e-12);
+  }
+  CHECK_THROWS_WITH(zigzag_clear_distance(0.0), StartsWith("grasp_depth"));
+  CHECK_THROWS_WITH(zigzag_clear_distance(0.07, -0.001), StartsWith("margin"));
+}
+
 TEST_CASE("zig-zag parameters are checked by name", "[pick][zigzag][errors]") {
   ZigzagParamsd p;
   p.x_speed = 0;

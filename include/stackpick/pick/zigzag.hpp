@@ -176,6 +176,30 @@ std::vector<TwistSegment<Scalar>> zigzag_schedule(const ZigzagParams<Scalar>& p,
 }
 
 /**
+ * @brief m, the retract travel after which the fixed jaw no longer touches the placed
+ * stack: the zig-zag is needed only that far (the thesis's friction problem, Figure 5.6,
+ * is the envelope in contact being dragged along the jaw).
+ *
+ * At the release the jaw's tip (the tool point) is @p grasp_depth below the stack's top
+ * edge (PlaceParams::grasp_depth, the depth it went in at the pick) and the jaw lies flat
+ * on the last envelope. Both zig-zag motions are parallel to the envelope faces (R_z = B_z
+ * along the jaw, R_x across it), so the jaw–envelope overlap is grasp_depth − z(t) and
+ * ends at z = grasp_depth, whatever the X oscillation. @p margin covers the touching
+ * envelope dragged up before it slips back (Table 6.3: 3 mm at X 0.05, Z 0.01 m/s; ours
+ * 5 mm). Beyond it the way out of the box is free space (a position-controlled move).
+ * With the default 0.07 m: 0.075 m, 7.5 s at Z = 0.01 m/s, against the 0.10 m default
+ * distance (ours, kept for the thesis-timed cycle).
+ * @throws InvalidArgument ("grasp_depth", "margin") unless finite, grasp_depth > 0 and
+ * margin ≥ 0.
+ */
+template <typename Scalar>
+Scalar zigzag_clear_distance(Scalar grasp_depth, Scalar margin = Scalar(0.005)) {
+  STACKPICK_CHECK(std::isfinite(grasp_depth) && grasp_depth > Scalar(0), "grasp_depth", "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(margin) && margin >= Scalar(0), "margin", "must be finite and >= 0");
+  return grasp_depth + margin;
+}
+
+/**
  * @brief The retract frame R for a release at @p release_tool (world_T_tool at the
  * place pose): R_x = B_y, R_y = −B_x, R_z = B_z, origin at the tool point.
  */

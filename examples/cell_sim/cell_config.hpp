@@ -38,6 +38,11 @@ struct Config {
   /// the UR10 tolerates far more, we use a moderate 3).
   double joint_acceleration = 3.0;
   double via_radius = 0.35;        ///< m, transfer lines closer than this to the base axis go through a via point
+  /// m, a stack may exceed the room left in the box by this much (InclinedBox::fit_tolerance,
+  /// library default 1 mm). Ours: 4 mm, the accumulated perception error of five measured
+  /// stack lengths (≈ 0.8 mm each); with 1 mm an unbiased-but-noisy measurement refuses the
+  /// fifth stack of an exactly full box half of the time.
+  double box_fit_tolerance = 0.004;
   // --- judging (docs/cell-sim.md "Judging a pick") ---------------------------------
   double min_deformation = 0.004;  ///< m, gap the probe must open for the slice (jaw 2 mm + 2 mm margin)
   double max_deformation = 0.020;  ///< m, beyond this the notch envelope creases (2·d_def)
@@ -46,10 +51,22 @@ struct Config {
   double max_into_line = 0.002;    ///< m, the jaw's leading edge at most this far over the line's near face
   // --- fast table (free-space moves at the joint limits) --------------------------
   bool fast_table = true;
-  double fast_lead_time = 3.0;     ///< s, t_d when moves are fast
+  /// s, t_d when moves are fast: the hover movej (≈ 0.9 s from P_start) + t_down + 0.3 s margin
+  double fast_lead_time = 1.7;
   double fast_hover_speed = 0.5;   ///< m/s, the planner's estimate of the hover move (the real one is at the limits)
-  double fast_down_time = 1.0;     ///< s, t_down
-  double fast_place_speed = 0.15;  ///< m/s, the move into the box
+  double fast_down_time = 0.5;     ///< s, t_down (0.10 m; must still arrive at t1 exactly)
+  /// m/s², Cartesian acceleration allowed to the time-critical moves (descent, into the
+  /// box) in the fast table (thesis-timed moves: 0.5)
+  double fast_linear_acceleration = 2.5;
+  double fast_place_speed = 0.15;  ///< m/s, the planner's nominal speed into the box
+  /// the move into the box (a line along −B_z) timed at the joint limits, not at fast_place_speed
+  bool fast_place_at_limits = true;
+  /// the transfers to P_start, to the hover pose and to the pre-place pose as joint-space
+  /// moves (UR movej) at the joint limits instead of Cartesian lines
+  bool fast_joint_space = true;
+  /// m, zig-zag travel beyond the jaw's 0.07 m overlap with the placed stack (Table 6.3's
+  /// 3 mm drag + 2 mm); the rest of the way out is a free-space move
+  double fast_zigzag_margin = 0.005;
 };
 
 namespace detail {
@@ -108,8 +125,14 @@ inline void load_config(const std::string& file, Config& c) {
       c.max_attempts = count(n, file, k);
     } else if (k == "line_stacks") {
       c.line_stacks = count(n, file, k);
-    } else if (k == "fast_table") {
-      c.fast_table = count(n, file, k) != 0;
+    } else if (k == "fast_table" || k == "fast_place_at_limits" || k == "fast_joint_space") {
+      if (!n.isInt() || (n.operator int() != 0 && n.operator int() != 1)) fail(file, k, "must be 0 or 1");
+      (k == "fast_table" ? c.fast_table : k == "fast_place_at_limits" ? c.fast_place_at_limits : c.fast_joint_space) =
+          n.operator int() != 0;
+    } else if (k == "fast_zigzag_margin") {
+      const double v = real(n, file, k);
+      if (v < 0) fail(file, k, "must be >= 0");
+      c.fast_zigzag_margin = v;
     } else {
       double* d = nullptr;
       if (k == "fps") d = &c.fps;
@@ -123,6 +146,8 @@ inline void load_config(const std::string& file, Config& c) {
       else if (k == "gripper_open_time") d = &c.gripper_open_time;
       else if (k == "joint_acceleration") d = &c.joint_acceleration;
       else if (k == "via_radius") d = &c.via_radius;
+      else if (k == "box_fit_tolerance") d = &c.box_fit_tolerance;
+      else if (k == "fast_linear_acceleration") d = &c.fast_linear_acceleration;
       else if (k == "min_deformation") d = &c.min_deformation;
       else if (k == "max_deformation") d = &c.max_deformation;
       else if (k == "max_drift") d = &c.max_drift;

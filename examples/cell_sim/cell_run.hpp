@@ -26,10 +26,8 @@
 
 #include <stackpick/kinematics/ur.hpp>
 #include <stackpick/kinematics/ur_ik.hpp>
-#include <stackpick/motion/linear_segment.hpp>
-#include <stackpick/motion/timed_segment.hpp>
-#include <stackpick/motion/trapezoidal_profile.hpp>
 #include <stackpick/pick/cycle.hpp>
+#include <stackpick/pick/transfer.hpp>
 #include <stackpick/servo/servo.hpp>
 #include <stackpick/sim/renderer.hpp>
 #include <stackpick/vision/conveyor_estimator.hpp>
@@ -67,6 +65,9 @@ struct Attempt {
   double box_error = 0;         ///< m, booked − true filled length after placing (cumulative)
   double gap_error = 0;         ///< m, this stack's booked − true packed length (the gap to the previous one)
   std::array<double, 21> state_time{};  ///< s spent executing each CycleState's commands
+  /// s, per CycleState: the moves' velocity-only bound max_i |Δq_i| / v_max,i (what they
+  /// would take at infinite joint acceleration along the best path)
+  std::array<double, 21> state_bound{};
   double max_joint_speed_ratio = 0;  ///< largest |q̇_i| / limit_i during the attempt
 };
 
@@ -93,8 +94,11 @@ struct RunResult {
   cv::Mat overlay;            ///< the first perception frame, annotated
   int frames = 0;             ///< rendered frames
   int placed_so_far = 0;
-  int joint_moves = 0;        ///< free-space moves executed joint-space (Cartesian line hit a branch switch)
+  int joint_moves = 0;        ///< moves that fell back to joint space (the line met a singularity or left the limits)
+  int via_moves = 0;          ///< transfers split at a via point beside the base column
   double max_joint_speed_ratio = 0;
+  double max_joint_accel_ratio = 0;  ///< largest |q̈_i| / joint_acceleration of the moves
+  double joint_sweep_dip = 0;  ///< m, deepest dip of the tool below the lower end of a joint-space move
 };
 
 /// The simulated cell for one run.
@@ -117,16 +121,25 @@ class CellRun {
     chain_.set_tool(flange_T_tool);
     ik_.set_tool(flange_T_tool);
     servo_.emplace(chain_);
+    transfer_.sample_period = 1.0 / cfg.servo_rate;
+    transfer_.joint_acceleration = cfg.joint_acceleration;
+    transfer_.via_radius = cfg.via_radius;
     scene_.belt.speed = speed;
     result_.speed = speed;
     result_.timing = timing;
     dt_ = 1.0 / cfg.servo_rate;
     params_ = CycleParamsd();
+    params_.box.fit_tolerance = cfg.box_fit_tolerance;
     if (timing == Timing::Fast) {
       params_.intercept.lead_time = cfg.fast_lead_time;
       params_.intercept.hover_speed = cfg.fast_hover_speed;
       params_.intercept.down_time = cfg.fast_down_time;
       params_.place_speed = cfg.fast_place_speed;
+      // the zig-zag only while the jaw overlaps the placed stack (zigzag_clear_distance)
+      params_.zigzag.distance = zigzag_clear_distance(params_.place.grasp_depth, cfg.fast_zigzag_margin);
+      // the descent must still arrive at t1 exactly (Duration timing): allow the tool a
+      // faster Cartesian ramp than the thesis-timed moves' 0.5 m/s²
+      transfer_.cartesian.linear_acceleration = cfg.fast_linear_acceleration;
     }
     const JointVector nominal = (JointVector() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
     const auto q0 = ik_.nearest(params_.start_pose, nominal);
@@ -172,13 +185,25 @@ class CellRun {
           result_.fault = std::string("no plan possible: ") + to_string(out.intercept);
           break;
         }
+      } else if (out.event == CycleEvent::StackTooThick) {
+        // Every line on the belt has the same stacks: the next one will not fit either.
+        char buf[200];
+        const auto& fill = cycle.box_fill();
+        std::snprintf(buf, sizeof buf,
+                      "box: the next stack (measured %.1f mm, packed %.1f mm) does not fit the %.1f mm left; the "
+                      "booked fill is %.1f mm over the truth",
+                      1e3 * *perception.stack_thickness, 1e3 * fill.packed_length(*perception.stack_thickness),
+                      1e3 * fill.room_left(), 1e3 * (booked_ - true_filled_));
+        result_.fault = buf;
+        break;
       } else if (out.event == CycleEvent::StackPlaced) {
         cur.thickness_true = truth_thickness_;
-        const double booked_before = booked_;
         booked_ = cycle.filled_length();
         true_filled_ += cycle.box_fill().packed_length(truth_thickness_);
         cur.box_error = booked_ - true_filled_;
-        cur.gap_error = (booked_ - booked_before) - cycle.box_fill().packed_length(truth_thickness_);
+        // the gap this stack leaves to the next one: its booked minus its true packed length
+        // (not the change of the booked fill, which BoxFill clamps at the box length)
+        cur.gap_error = cycle.box_fill().packed_length(cur.thickness_measured) - cycle.box_fill().packed_length(truth_thickness_);
       } else if (out.event == CycleEvent::PickFailed || out.event == CycleEvent::RetriesExhausted) {
         // the failure is recorded where it was judged
       }
@@ -215,11 +240,27 @@ class CellRun {
         const bool free_space = st == CycleState::MovingToStart || st == CycleState::MovingToHover ||
                                 st == CycleState::Lifting || st == CycleState::MovingToPrePlace ||
                                 st == CycleState::LeavingBox || st == CycleState::RecoveringLift;
-        if (!execute_move(cmd.move, free_space && timing_ == Timing::Fast)) {
+        const bool fast = timing_ == Timing::Fast;
+        // the move into the box stays a line (between the walls and the last stack), only timed faster
+        const bool at_limits = fast && (free_space || (st == CycleState::MovingToPlace && cfg_.fast_place_at_limits));
+        // the long transfers between the belt and the box as joint-space moves (movej)
+        const bool joint_space = fast && cfg_.fast_joint_space &&
+                                 (st == CycleState::MovingToStart || st == CycleState::MovingToHover ||
+                                  st == CycleState::MovingToPrePlace);
+        // moves between the stacks, out of the belt and in the box must stay straight
+        const bool straight = st == CycleState::Descending || st == CycleState::Lifting ||
+                              st == CycleState::MovingToPlace || st == CycleState::LeavingBox ||
+                              st == CycleState::RecoveringLift;
+        // back to P_start any IK branch will do (the hover movej follows)
+        const bool fastest = joint_space && st == CycleState::MovingToStart;
+        last_move_bound_ = 0;
+        const bool moved = execute_move(cmd.move, at_limits, joint_space, fastest, straight);
+        if (have_attempt) cur.state_bound[static_cast<std::size_t>(st)] += last_move_bound_;
+        if (!moved) {
           if (st >= CycleState::MovingToHover && st <= CycleState::MovingToPlace) {
-            failure = "motion: no IK solution along the line";
+            failure = "motion: the line cannot be followed";
           } else {
-            result_.fault = "motion: no IK solution along the line in state " + std::to_string(int(st));
+            result_.fault = std::string("motion: the line cannot be followed in state ") + to_string(st);
             break;
           }
         }
@@ -377,157 +418,44 @@ class CellRun {
   }
 
   // ---------------------------------------------------------------------------
-  // Motion: linear segments with trapezoidal timing, sampled through IK (nearest seed)
-  using Timed = TimedSegment<LinearSegmentd, TrapezoidalProfiled>;
-
-  /// Splits a transfer whose straight line passes through the column around the base
-  /// axis (belt ↔ box) at a via point on the robot's −y side (docs/cell-sim.md).
-  std::vector<LinearSegmentd> legs(const Posed& a, const Posed& b) const {
-    const Eigen::Vector2d pa = a.translation().head<2>(), pb = b.translation().head<2>();
-    const Eigen::Vector2d d = pb - pa;
-    const double s = d.squaredNorm() > 1e-12 ? std::clamp(-pa.dot(d) / d.squaredNorm(), 0.0, 1.0) : 0.0;
-    const double ang_a = std::atan2(pa.y(), pa.x()), ang_b = std::atan2(pb.y(), pb.x());
-    double diff = std::remainder(ang_b - ang_a, 2 * M_PI);
-    if ((pa + s * d).norm() >= cfg_.via_radius || std::abs(diff) < M_PI / 2) return {LinearSegmentd(a, b)};
-    // the shorter way round, except nearly opposite ends go round the −y side
-    if (diff > 0.8 * M_PI) diff -= 2 * M_PI;
-    const double mid = ang_a + 0.5 * diff;
-    const double r = std::max(0.65, 0.5 * (pa.norm() + pb.norm()));
-    Posed v = Posed::Identity();
-    const Eigen::Quaterniond qa(a.linear()), qb(b.linear());
-    v.linear() = qa.slerp(0.5, qb).toRotationMatrix();
-    v.translation() = Eigen::Vector3d(r * std::cos(mid), r * std::sin(mid), std::max(a.translation().z(), b.translation().z()));
-    return {LinearSegmentd(a, v), LinearSegmentd(v, b)};
-  }
-
-  /// Samples a timed segment through IK at the servo rate; fills qs (one per sample) and
-  /// returns the worst joint speed and acceleration ratios against the limits.
-  bool sample_leg(const Timed& seg, std::vector<JointVector>& qs, double& vr, double& ar) const {
-    const double T = seg.duration();
-    const int n = std::max(1, static_cast<int>(std::ceil(T / dt_ - 1e-9)));
-    qs.clear();
-    JointVector q = q_;
-    for (int k = 1; k <= n; ++k) {
-      const double t = k == n ? T : k * dt_;
-      const auto s = ik_.nearest(seg.pose(t), q);
-      if (!s) return false;
-      if ((*s - q).cwiseAbs().maxCoeff() > 0.25) return false;  // a branch switch, not a motion
-      q = *s;
-      qs.push_back(q);
+  // Motion: pick::plan_transfer (lines with trapezoidal timing sampled through IK, via
+  // points beside the base column, joint-space fallback), executed sample by sample.
+  bool execute_move(const LinearMoved& m, bool at_joint_limits, bool joint_space, bool fastest, bool straight) {
+    TransferParamsd tp = transfer_;
+    tp.joint_space_first = joint_space;
+    tp.fastest_solution = fastest;
+    tp.allow_joint_fallback = !straight;
+    const TransferPland plan = plan_transfer(ik_, q_, m.end, m.duration,
+                                             at_joint_limits ? TransferTiming::JointLimits : TransferTiming::Duration, tp);
+    if (!plan.ok()) return false;
+    if (plan.kind == TransferKind::JointSpace && plan.reason != TransferReason::Preferred) ++result_.joint_moves;
+    if (plan.kind == TransferKind::ViaPoint) ++result_.via_moves;
+    result_.max_joint_speed_ratio = std::max(result_.max_joint_speed_ratio, plan.max_speed_ratio);
+    result_.max_joint_accel_ratio = std::max(result_.max_joint_accel_ratio, plan.max_acceleration_ratio);
+    if (verbose_)
+      std::fprintf(stderr, "    move %.3f m: %s (%s), %d legs, T %.3f s, speed ratio %.3f, accel ratio %.3f, %zu samples\n",
+                   (m.end.translation() - m.start.translation()).norm(), to_string(plan.kind), to_string(plan.reason),
+                   plan.legs, plan.duration, plan.max_speed_ratio, plan.max_acceleration_ratio, plan.q.size());
+    {  // the fastest any path could be at infinite acceleration: max_i |Δq_i| / v_i
+      const JointVector dq = (plan.q.back() - q_).cwiseAbs();
+      last_move_bound_ = (dq.array() / chain_.limits().max_velocity.array()).maxCoeff();
     }
-    const auto& lim = chain_.limits();
-    vr = 0;
-    ar = 0;
-    JointVector prev = q_, prev_v = JointVector::Zero();
-    for (std::size_t k = 0; k < qs.size(); ++k) {
-      const JointVector v = (qs[k] - prev) / dt_;
-      vr = std::max(vr, (v.cwiseAbs().array() / lim.max_velocity.array()).maxCoeff());
-      if (k > 0) ar = std::max(ar, ((v - prev_v).cwiseAbs() / dt_).maxCoeff() / cfg_.joint_acceleration);
-      prev_v = v;
-      prev = qs[k];
+    if (plan.kind == TransferKind::JointSpace) {
+      // a joint-space sweep is not a line: how far does the tool dip below the lower end?
+      const double z_low = std::min(m.start.translation().z(), m.end.translation().z());
+      for (std::size_t k = 0; k < plan.q.size(); k += 10)
+        result_.joint_sweep_dip = std::max(result_.joint_sweep_dip, z_low - chain_.forward(plan.q[k]).translation().z());
     }
-    return true;
-  }
-
-  /// A joint-space move (UR movej) to the IK solution nearest the current joints: the
-  /// fallback when the Cartesian line meets a wrist/shoulder branch switch.
-  bool execute_joint_move(const Posed& goal, double min_duration, bool at_joint_limits) {
-    const auto qe = ik_.nearest(goal, q_);
-    if (!qe) return false;
-    const JointVector dq = *qe - q_;
-    const JointVector g = dq.cwiseAbs().cwiseMax(JointVector::Constant(1e-9));
-    const double vs = (chain_.limits().max_velocity.array() / g.array()).minCoeff();
-    const double as = (cfg_.joint_acceleration / g.array()).minCoeff();
-    TrapezoidalProfiled prof(vs, as);
-    if (!at_joint_limits && prof.duration() < min_duration) prof = TrapezoidalProfiled(vs, as, min_duration);
-    const double T = prof.duration();
-    const int n = std::max(1, static_cast<int>(std::ceil(T / dt_ - 1e-9)));
-    const JointVector q0 = q_;
-    ++result_.joint_moves;
-    for (int k = 1; k <= n; ++k) {
-      const double t = k == n ? T : k * dt_;
-      const JointVector q = q0 + dq * prof.evaluate(t).s;
-      const double step = t - (k - 1) * dt_;
+    JointVector prev = q_;
+    double prev_t = 0;
+    for (std::size_t k = 0; k < plan.q.size(); ++k) {
+      const double step = plan.time[k] - prev_t;
       t_ += step;
-      record((q - q_) / std::max(step, 1e-9), q);
-      result_.max_joint_speed_ratio = std::max(
-          result_.max_joint_speed_ratio,
-          ((q - q_).cwiseAbs().array() / (std::max(step, 1e-9) * chain_.limits().max_velocity.array())).maxCoeff());
-      q_ = q;
+      record((plan.q[k] - prev) / std::max(step, 1e-9), plan.q[k]);
+      prev = plan.q[k];
+      prev_t = plan.time[k];
     }
-    return true;
-  }
-
-  bool execute_move(const LinearMoved& m, bool at_joint_limits) {
-    const JointVector q_begin = q_;
-    const double t_begin = t_;
-    const std::size_t trace_begin = result_.trace.size();
-    if (execute_cartesian(m, at_joint_limits)) return true;
-    q_ = q_begin;  // undo the partial line and go joint-space instead
-    t_ = t_begin;
-    if (track_) result_.trace.resize(trace_begin);
-    return execute_joint_move(m.end, m.duration, at_joint_limits);
-  }
-
-  bool execute_cartesian(const LinearMoved& m, bool at_joint_limits) {
-    const auto ls = legs(m.start, m.end);
-    double total = 0;
-    for (const auto& l : ls) total += std::max(l.translation_length(), 1e-6);
-    CartesianLimits<double> lim;  // Cartesian limits of the thesis-timed moves
-    lim.linear_velocity = 1.0;
-    lim.linear_acceleration = 0.5;
-    lim.angular_velocity = 1.5;
-    lim.angular_acceleration = 1.5;
-    const auto& jl = chain_.limits();
-    std::vector<JointVector> qs;
-    for (const auto& l : ls) {
-      double vr = 0, ar = 0;
-      double T = 0;
-      if (at_joint_limits) {
-        // normalised limits from the joints: |dq_i/ds| along the line (64 IK samples)
-        JointVector g = JointVector::Constant(1e-9), q = q_;
-        for (int k = 1; k <= 64; ++k) {
-          const auto s = ik_.nearest(l.pose(k / 64.0), q);
-          if (!s) return false;
-          g = g.cwiseMax((*s - q).cwiseAbs() * 64.0);
-          q = *s;
-        }
-        double vs = (jl.max_velocity.array() / g.array()).minCoeff();
-        double as = (cfg_.joint_acceleration / g.array()).minCoeff();
-        for (int iter = 0; iter < 8; ++iter) {
-          const Timed seg(l, TrapezoidalProfiled(vs, as));
-          if (!sample_leg(seg, qs, vr, ar)) return false;
-          T = seg.duration();
-          if (vr <= 1.0 && ar <= 1.0) break;
-          if (vr > 20 || ar > 400) return false;
-          if (vr > 1.0) vs /= vr * 1.01;
-          if (ar > 1.0) as /= ar * 1.01;
-        }
-      } else {
-        const auto sl = scaling_limits(l, lim);
-        T = std::max(m.duration * std::max(l.translation_length(), 1e-6) / total,
-                     TrapezoidalProfiled::minimum_duration(sl.velocity, sl.acceleration));
-        for (int iter = 0; iter < 8; ++iter) {
-          const Timed seg(l, TrapezoidalProfiled(sl.velocity, sl.acceleration, T));
-          if (!sample_leg(seg, qs, vr, ar)) return false;
-          if (vr <= 1.0) break;
-          if (vr > 20) return false;
-          T *= vr * 1.02;  // joint speed limits: stretch the move
-        }
-      }
-      result_.max_joint_speed_ratio = std::max(result_.max_joint_speed_ratio, vr);
-      if (verbose_)
-        std::fprintf(stderr, "    leg %.3f m, %.3f rad: T %.3f s, speed ratio %.3f, accel ratio %.3f, %zu samples\n",
-                     l.translation_length(), l.rotation_angle(), T, vr, ar, qs.size());
-      JointVector prev = q_;
-      for (std::size_t k = 0; k < qs.size(); ++k) {
-        const double step = (k + 1 == qs.size()) ? T - dt_ * static_cast<double>(qs.size() - 1) : dt_;
-        t_ += step;
-        record((qs[k] - prev) / std::max(step, 1e-9), qs[k]);
-        prev = qs[k];
-      }
-      q_ = qs.back();
-    }
+    q_ = plan.q.back();
     return true;
   }
 
@@ -649,11 +577,12 @@ class CellRun {
   RgbdFrame frame_;
   CellScene scene_;
   CycleParamsd params_;
+  TransferParamsd transfer_;
   PerceptionInputd last_perception_;
   std::function<void(const RunResult&, const Attempt&)> progress_;
   RunResult result_;
   JointVector q_ = JointVector::Zero();
-  double t_ = 0, dt_ = 0.002, t_view_end_ = 0;
+  double t_ = 0, dt_ = 0.002, t_view_end_ = 0, last_move_bound_ = 0;
   double truth_thickness_ = 0, booked_ = 0, true_filled_ = 0;
   double close_time_ = 0, gap_t0_ = 0, gap_y0_ = 0, gap_nominal_ = 0;
   bool line_valid_ = false, track_ = true;

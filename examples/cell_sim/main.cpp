@@ -72,6 +72,7 @@ struct Summary {
   double thickness_error_mm = 0;
   double final_box_error_mm = 0;
   std::array<double, 21> state_time{};
+  std::array<double, 21> state_bound{};
 };
 
 const char* kStateNames[21] = {"idle", "to P_start (1, 17)", "waiting for a stack (2-4)", "to hover (6)",
@@ -97,7 +98,7 @@ Summary summarise(const RunResult& r) {
     s.wait += a.wait_for_stack;
     s.box_error_mm += 1e3 * std::abs(a.gap_error);
     s.final_box_error_mm = 1e3 * a.box_error;
-    for (std::size_t k = 0; k < 21; ++k) s.state_time[k] += a.state_time[k];
+    for (std::size_t k = 0; k < 21; ++k) s.state_time[k] += a.state_time[k], s.state_bound[k] += a.state_bound[k];
   }
   s.placed = n;
   if (s.attempts) {
@@ -113,6 +114,7 @@ Summary summarise(const RunResult& r) {
     s.wait /= n;
     s.box_error_mm /= n;
     for (auto& v : s.state_time) v /= n;
+    for (auto& v : s.state_bound) v /= n;
   }
   s.cycle = s.pick + s.place;
   return s;
@@ -343,7 +345,10 @@ int main(int argc, char** argv) {
                {"thickness_error_mm", s.thickness_error_mm},
                {"final_box_error_mm", s.final_box_error_mm},
                {"joint_space_moves", r.joint_moves},
+               {"via_point_moves", r.via_moves},
                {"max_joint_speed_ratio", r.max_joint_speed_ratio},
+               {"max_joint_acceleration_ratio", r.max_joint_accel_ratio},
+               {"joint_sweep_dip_m", r.joint_sweep_dip},
                {"frames_rendered", r.frames},
                {"sim_time_s", r.sim_time}};
     if (th)
@@ -379,15 +384,19 @@ int main(int argc, char** argv) {
     }
   }
   md << "## Table 6.2, simulated (thesis values in parentheses)\n\n"
-     << "Moves timed as the cycle plans them (distance / 0.25 m/s, trapezoidal, joint speed limits enforced).\n\n"
+     << "Moves timed as the cycle plans them (distance / 0.25 m/s, trapezoidal), stretched where a joint would "
+     << "exceed its speed limit or " << f(cfg.joint_acceleration, 1) << " rad/s² (pick::plan_transfer).\n\n"
      << t1.str() << "\n";
   if (cfg.fast_table)
     md << "## Free-space moves at the UR10's joint limits\n\n"
-       << "Same servo phases (probe, slice, move down, slide, grasp, zig-zag retract); the free-space moves "
-       << "(to hover, lift, to the box, out of the box, to P_start) timed at the UR10's joint speed limits "
-       << "(120/120/180/180/180/180 °/s) and " << f(cfg.joint_acceleration, 1) << " rad/s²; t_d = "
-       << f(cfg.fast_lead_time, 1) << " s, t_down = " << f(cfg.fast_down_time, 1) << " s, into the box at "
-       << f(cfg.fast_place_speed, 2) << " m/s; perception overlaps the return to P_start.\n\n"
+       << "Same servo phases (probe 1.24 s, slice 2 s, move down 1.5 s, slide 1 s, grasp 2 s) and zig-zag speeds "
+       << "(Table 6.3's X 0.05, Z 0.01 m/s); the zig-zag runs only while the jaw overlaps the placed stack ("
+       << f(1e3 * (0.07 + cfg.fast_zigzag_margin), 0) << " mm instead of 100 mm). Moves at the UR10's joint speed "
+       << "limits (120/120/180/180/180/180 °/s) and " << f(cfg.joint_acceleration, 1) << " rad/s²: "
+       << (cfg.fast_joint_space ? "to P_start, to hover and to the box as joint-space moves (movej); " : "")
+       << "lift, " << (cfg.fast_place_at_limits ? "into the box, " : "") << "out of the box as lines; t_d = "
+       << f(cfg.fast_lead_time, 1) << " s, t_down = " << f(cfg.fast_down_time, 1)
+       << " s; perception overlaps the return to P_start.\n\n"
        << t2.str() << "\n";
   {  // where the time goes, for the plotted speed
     const Summary a = summarise(*show_run(results));
@@ -396,12 +405,25 @@ int main(int argc, char** argv) {
       if (r.timing == Timing::Fast && std::abs(r.speed - show_run(results)->speed) < 1e-9) fast = &r;
     const Summary b = fast ? summarise(*fast) : Summary();
     md << "## Where the cycle time goes (" << f(show_run(results)->speed, 3) << " m/s, average per placed stack, s)\n\n"
-       << "| step (thesis ch. 5) | thesis timing | joint-limit timing |\n|---|---|---|\n";
+       << "Bound: a move at infinite joint acceleration, max_i |Δq_i| / v_max,i (no path is faster); servo, "
+       << "gripper and zig-zag steps at their fixed durations; waits 0.\n\n"
+       << "| step (thesis ch. 5) | thesis timing | joint-limit timing | bound |\n|---|---|---|---|\n";
+    const bool move_state[21] = {false, true, false, true, false, true, false, false, false, false, false,
+                                 true,  true, true,  false, false, true, false, true, false, false};
+    double ta = 0, tb = 0, tc = 0;
     for (std::size_t k = 1; k < 19; ++k) {
       if (k == 2) continue;
-      md << "| " << kStateNames[k] << " | " << f(a.state_time[k], 2) << " | " << (fast ? f(b.state_time[k], 2) : "–") << " |\n";
+      const double bound = move_state[k] ? b.state_bound[k] : (k == 4 ? 0.0 : b.state_time[k]);
+      ta += a.state_time[k];
+      tb += b.state_time[k];
+      tc += bound;
+      md << "| " << kStateNames[k] << " | " << f(a.state_time[k], 2) << " | " << (fast ? f(b.state_time[k], 2) : "–")
+         << " | " << (fast ? f(bound, 2) : "–") << " |\n";
     }
-    md << "| waiting for a stack (perception) | " << f(a.wait, 2) << " | " << (fast ? f(b.wait, 2) : "–") << " |\n\n";
+    md << "| **cycle** (pick + place) | " << f(ta, 2) << " | " << (fast ? f(tb, 2) : "–") << " | "
+       << (fast ? f(tc, 2) : "–") << " |\n";
+    md << "| waiting for a stack (perception, not in the cycle) | " << f(a.wait, 2) << " | " << (fast ? f(b.wait, 2) : "–")
+       << " | 0 |\n\n";
   }
   md << "## Failed picks (each re-run, as in the thesis)\n\n" << (failures.str().empty() ? "none\n" : failures.str());
   md << "\n## Files\n\n- `overlay_<speed>.png`: first perception frame per speed, detected notches (yellow circles), "

@@ -1,7 +1,8 @@
 // Small synthetic RGB-D frames drawn with OpenCV for the detector's unit tests: the
 // reference camera (docs/cell-model.md) straight above a dark belt, a white envelope line
 // whose top is a flat plane, and notches drawn as bright strips above the line edge with
-// pixel-aligned outer edges (so the expected sub-pixel answer is exact).
+// pixel-aligned outer edges (so the expected sub-pixel answer is exact), at the stack-top
+// depth like the line.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -35,6 +36,7 @@ inline SyntheticFrame draw_frame(const std::vector<SyntheticNotch>& notches, int
   for (const auto& n : notches) {
     const int a = n.side > 0 ? n.outer_u - n.width : n.outer_u + 1;
     cv::rectangle(f.color, cv::Rect(a, 263, n.width, 11), paper, cv::FILLED);
+    cv::rectangle(f.depth, cv::Rect(a, 263, n.width, 11), cv::Scalar(895), cv::FILLED);  // the notch is stack top
   }
   if (noise > 0) {
     cv::Mat nz(f.color.size(), CV_16SC3);

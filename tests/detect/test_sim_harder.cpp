@@ -1,72 +1,22 @@
 // Harder scenes for the hardware pipeline against the simulator's exact ground truth
-// (docs/detection.md): the thesis's Table 6.1 lighting levels, and harder scenes
-// (distortion, camera height, tilt and roll, fixed exposure in the dark, coloured and
-// mixed envelopes, a bright belt, glare). The detector never sees the scene parameters:
-// only the images and the camera file, as on a real cell.
+// (docs/detection.md): distortion, camera height, tilt and roll, fixed exposure in the
+// dark, coloured and mixed envelopes, a bright belt, glare. Scoring: sim_scoring.hpp.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include <stackpick/geometry/so3.hpp>
-#include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
 
 #include "catch.hpp"
+#include "sim_scoring.hpp"
 
 using namespace stackpick;
 
-namespace {
+using test::Score;
 
-struct Score {
-  int truth = 0, found = 0, false_notches = 0;
-  double sum_abs = 0, max_abs = 0;
-  double mean() const { return found ? sum_abs / found : 0.0; }
-  void add(const Score& o) {
-    truth += o.truth;
-    found += o.found;
-    false_notches += o.false_notches;
-    sum_abs += o.sum_abs;
-    max_abs = std::max(max_abs, o.max_abs);
-  }
-};
-
-/// Matches detections to truth by along-belt distance (≤ 5 mm, each used once).
-Score score(const FrameTruth& truth, const NotchDetectiond& det) {
-  Score s;
-  std::vector<bool> used(det.notches.size(), false);
-  for (const NotchTruth& g : truth.notches) {
-    ++s.truth;
-    int best = -1;
-    double bd = 0.005;
-    for (std::size_t i = 0; i < det.notches.size(); ++i) {
-      const double d = std::abs(det.notches[i].world.y() - g.world.y());
-      if (!used[i] && d < bd) {
-        bd = d;
-        best = int(i);
-      }
-    }
-    if (best < 0) continue;
-    used[std::size_t(best)] = true;
-    ++s.found;
-    s.sum_abs += 1e3 * bd;
-    s.max_abs = std::max(s.max_abs, 1e3 * bd);
-  }
-  for (bool u : used) s.false_notches += u ? 0 : 1;
-  return s;
-}
-
-Score run(const CellScene& scene, const RgbdRenderer& r, double t, std::uint64_t seed) {
-  const RgbdFrame f = r.render(scene, t, seed);
-  HardwareNotchDetectord det(r.color_camera(), r.world_T_camera(), r.depth_sensor().depth_scale);
-  NotchDetectiond out;
-  det.detect(f.color, f.depth, out);
-  return score(f.truth, out);
-}
-
-}  // namespace
-
-TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours (bright belt, glare, mixed measured)",
+TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours (bright belt, glare measured)",
           "[detect][sim][accuracy]") {
   struct Case {
     std::string name;
@@ -88,7 +38,7 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
     c.k.coeffs = {{-0.055, 0.065, 0.0005, 0.0008, -0.021}};
   }
   for (double h : {0.85, 1.3}) {
-    Case& c = add("camera at " + std::to_string(h).substr(0, 4) + " m", h < 1.0);
+    Case& c = add("camera at " + std::to_string(h).substr(0, 4) + " m");
     c.pose.translation().z() = h;
   }
   {
@@ -110,7 +60,7 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
     c.scene.line.default_color = {0.62, 0.34, 0.16};
   }
   {
-    Case& c = add("mixed colours", false);
+    Case& c = add("mixed colours");
     c.scene.line.stack_colors = {{0.80, 0.82, 0.83}, {0.45, 0.62, 0.75}, {0.62, 0.34, 0.16}, {0.3, 0.7, 0.35}};
   }
   {
@@ -122,12 +72,17 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
     c.scene.glare.enabled = true;
     c.scene.glare.center_xy = {0.64, 0.25};
   }
- Score all, met;
+  Score all, met;
   std::printf("\nscene                       | found | false | mean / max (mm)\n");
   for (const Case& c : cases) {
     const RgbdRenderer r(c.k, c.pose, c.color);
     Score s;
-    for (double t : {0.0, 3.0}) s.add(run(c.scene, r, t, 7 + std::uint64_t(t)));
+    for (double t : {0.0, 3.0}) s.add(test::render_and_score(c.scene, r, t, 7 + std::uint64_t(t)));
+    if (c.met) {  // the bar holds on each such scene, not only on their sum
+      CHECK(double(s.found) >= 0.98 * double(s.truth));
+      CHECK(s.false_notches == 0);
+      CHECK(s.mean() <= 0.5);
+    }
     std::printf("%-27s | %2d/%2d | %5d | %.2f / %.2f%s\n", c.name.c_str(), s.found, s.truth, s.false_notches, s.mean(),
                 s.max_abs, c.met ? "" : "   (known shortfall, docs/detection.md)");
     all.add(s);
@@ -139,5 +94,5 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
   CHECK(double(met.found) >= 0.98 * double(met.truth));
   CHECK(met.false_notches == 0);
   CHECK(met.mean() <= 0.5);
-  CHECK(met.truth >= 96);
+  CHECK(met.truth >= 128);
 }

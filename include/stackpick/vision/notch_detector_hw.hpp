@@ -362,7 +362,13 @@ class HardwareNotchDetector {
       if (nm > 0) {
         Candidate& last = cands_[nm - 1];
         const Scalar um = Scalar(last.u0 + cands_[i].u1) / 2;
-        if (Scalar(cands_[i].u1 - last.u0 + 1) <= max_width_px(box, um)) {
+        const Scalar span = Scalar(cands_[i].u1 - last.u0 + 1);
+        // ... and pieces joined by more of the face in depth (no support pixel between
+        // them on the middle scan row), within the filters' slack on that width.
+        const bool joined = span <= max_width_px(box, um) + Scalar(2 * (rg + rb + rx)) &&
+                            elevated(depth, last.u1 + 1, cands_[i].u0 - 1, scan_row, belt_max) ==
+                                cands_[i].u0 - last.u1 - 1;
+        if (span <= max_width_px(box, um) || joined) {
           last.u1 = std::max(last.u1, cands_[i].u1);
           last.rows |= cands_[i].rows;
           continue;
@@ -378,6 +384,9 @@ class HardwareNotchDetector {
       const Scalar um = Scalar(c.u0 + c.u1) / 2;
       if (Scalar(c.u1 - c.u0 + 1) > max_width_px(box, um) + Scalar(2 * (rg + rb + rx))) continue;
       if (c.u0 <= iso_.x + 1 || c.u1 >= iso_.x + iso_.width - 2) continue;  // cut by the isolation
+      // Where the notch's face projects wide enough for depth to resolve it, part of the
+      // strip stands above the support; a run on the belt only is colour, not a notch.
+      if (face_width_px(box, um) >= Scalar(kFaceSeenPx) && elevated(depth, c.u0, c.u1, scan_row, belt_max) < 2) continue;
       Notch<Scalar> n;
       if (!localise(color, box, c, prot, n)) continue;
       if (out.notches.size() == out.notches.capacity()) return DetectionStatus::TooManyNotches;
@@ -405,6 +414,22 @@ class HardwareNotchDetector {
                      p_.gaussian_sigma, border);
     cv::bilateralFilter(g_(r1), bdst, p_.bilateral_d, p_.bilateral_sigma_color, p_.bilateral_sigma_space, border);
     cv::blur(b_(r2), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1), border);
+  }
+
+  /// Pixels u0..u1 of the middle scan row that stand above the support in depth.
+  template <typename RowFn>
+  int elevated(const cv::Mat& depth, int u0, int u1, const RowFn& scan_row, float belt_max) const noexcept {
+    int cnt = 0;
+    for (int u = u0; u <= u1; ++u) {
+      float h = 0;
+      if (core_.height_at(depth, u, scan_row(1, u), h) && h > belt_max) ++cnt;
+    }
+    return cnt;
+  }
+
+  /// Width (px along the row) of a notch face's top-to-foot projection at column u.
+  Scalar face_width_px(const EnvelopeBox<Scalar>& box, Scalar u) const noexcept {
+    return max_width_px(box, u) - Scalar(1) - Scalar(p_.width_margin_px);
   }
 
   /// The widest strip a notch at column u can show: its side face's top-to-foot projection
@@ -593,6 +618,7 @@ class HardwareNotchDetector {
   static constexpr int kMaxFit = 256;
   static constexpr int kMaxProfile = 512;
   static constexpr int kMinBelt = 8;
+  static constexpr int kFaceSeenPx = 6;  // a face this wide (px) shows in depth
 
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;

@@ -251,8 +251,10 @@ class CellRun {
         const bool straight = st == CycleState::Descending || st == CycleState::Lifting ||
                               st == CycleState::MovingToPlace || st == CycleState::LeavingBox ||
                               st == CycleState::RecoveringLift;
-        // back to P_start any IK branch will do (the hover movej follows)
-        const bool fastest = joint_space && st == CycleState::MovingToStart;
+        // the movej goes to the nearest IK solution: the hover, the descent and the servo
+        // phases that follow need the arm's usual branch (fastest_solution gains nothing
+        // on this cell: the nearest solution is already the fastest)
+        const bool fastest = false;
         last_move_bound_ = 0;
         const bool moved = execute_move(cmd.move, at_limits, joint_space, fastest, straight);
         if (have_attempt) cur.state_bound[static_cast<std::size_t>(st)] += last_move_bound_;

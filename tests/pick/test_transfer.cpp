@@ -313,6 +313,8 @@ TEST_CASE("transfer: dwell, unreachable and invalid input; parameters by name", 
   skew.linear()(0, 1) = 0.3;
   CHECK(plan_transfer(ik, q0, skew, 1.0, TransferTiming::Duration).status == TransferStatus::InvalidInput);
   CHECK(plan_transfer(ik, q0, a, -1.0, TransferTiming::Duration).status == TransferStatus::InvalidInput);
+  CHECK(plan_transfer(ik, q0, a, 1e9, TransferTiming::Duration).status == TransferStatus::InvalidInput);
+  CHECK(plan_joint_move(ik, q0, a, 1e9, TransferTiming::Duration).status == TransferStatus::InvalidInput);
   J6<double> qnan = q0;
   qnan(2) = std::numeric_limits<double>::infinity();
   CHECK(plan_transfer(ik, qnan, a, 1.0, TransferTiming::Duration).status == TransferStatus::InvalidInput);

@@ -86,7 +86,7 @@ enum class TransferReason {
 /// Whether a plan exists.
 enum class TransferStatus {
   Ok,            ///< TransferPlan::q holds the trajectory
-  InvalidInput,  ///< a non-finite or non-rigid goal, non-finite start joints or duration
+  InvalidInput,  ///< a non-finite or non-rigid goal, non-finite start joints, a negative duration or one of more than 10⁷ samples
   Unreachable,   ///< the goal has no IK solution within the joint limits
   NotALine,      ///< the line cannot be followed and allow_joint_fallback is false (reason says why)
 };
@@ -278,6 +278,10 @@ namespace detail::transfer {
 template <typename Scalar>
 using Joints = Eigen::Matrix<Scalar, 6, 1>;
 
+/// Most samples a plan may hold (10⁷: 5.5 h at 500 Hz); a longer duration is invalid input.
+template <typename Scalar>
+constexpr Scalar max_samples() noexcept { return Scalar(1e7); }
+
 /// A finite, rigid pose (validate_pose() without the throw: goals are run-time data).
 template <typename Scalar>
 bool rigid(const Pose<Scalar>& T) noexcept {
@@ -375,7 +379,8 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
   plan.reason = TransferReason::Preferred;
   plan.legs = 1;
   if (!detail::all_finite(q_start) || !detail::all_finite(goal.matrix()) || !std::isfinite(duration) ||
-      duration < Scalar(0) || !detail::transfer::rigid(goal))
+      duration < Scalar(0) || duration > detail::transfer::max_samples<Scalar>() * p.sample_period ||
+      !detail::transfer::rigid(goal))
     return plan;
   const J& vmax = ik.chain().limits().max_velocity;
   // The goal solution: the nearest (Euclidean) one, or with fastest_solution the one the
@@ -455,7 +460,8 @@ TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik, const 
   validate(p);
   TransferPlan<Scalar> plan;
   if (!detail::all_finite(q_start) || !detail::all_finite(goal.matrix()) || !std::isfinite(duration) ||
-      duration < Scalar(0) || !detail::transfer::rigid(goal))
+      duration < Scalar(0) || duration > detail::transfer::max_samples<Scalar>() * p.sample_period ||
+      !detail::transfer::rigid(goal))
     return plan;
   if (!ik.nearest(goal, q_start)) {
     plan.status = TransferStatus::Unreachable;

@@ -90,6 +90,9 @@ int main() {
               e.velocity.velocity.z());
 
   // Intercept planning (thesis chapter 5, steps 5-7): where will each notch be in 2 s?
+  // The sigma includes ConveyorEstimatorParams::position_bias (0.3 mm along the belt): a
+  // real detector's slowly varying error, which more frames do not average out. This
+  // synthetic detector has none, so here the sigma is conservative.
   std::printf("\nprediction 2 s ahead (t = %.3f s):\n", t_last + 2.0);
   std::printf("  track | predicted y (m) +- sigma (mm) | true y (m) | error (mm)\n");
   double worst = 0;

@@ -487,10 +487,21 @@ class DetectionCore {
     const float tol = float(mm_per_px);
     int best_count = 0;
     float best_lo = 0, best_slope = 0;
+    for (int i = 0; i < m; ++i) order_[std::size_t(i)] = i;
     for (int k = 0; k <= 16; ++k) {
       const float sl = 0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);
-      for (int i = 0; i < m; ++i) rs_[std::size_t(i)] = wx_[std::size_t(i)] - sl * wy_[std::size_t(i)];
-      std::sort(rs_.begin(), rs_.begin() + m);
+      // Sorted residuals by insertion from the previous slope's order: nearly sorted already.
+      for (int i = 0; i < m; ++i) {
+        const int id = order_[std::size_t(i)];
+        const float r = wx_[std::size_t(id)] - sl * wy_[std::size_t(id)];
+        int j = i;
+        for (; j > 0 && rs_[std::size_t(j - 1)] > r; --j) {
+          rs_[std::size_t(j)] = rs_[std::size_t(j - 1)];
+          order_[std::size_t(j)] = order_[std::size_t(j - 1)];
+        }
+        rs_[std::size_t(j)] = r;
+        order_[std::size_t(j)] = id;
+      }
       for (int i = 0, j = 0; i < m; ++i) {
         while (j < m && rs_[std::size_t(j)] <= rs_[std::size_t(i)] + tol) ++j;
         if (j - i > best_count) {
@@ -761,6 +772,7 @@ class DetectionCore {
   Deprojector<Scalar> deproj_;
   PlaneFitResult<Scalar> plane_{};
   std::array<float, 1024> xs_{}, ys_{}, ws_{}, wsi_{}, wx_{}, wy_{}, rs_{};
+  std::array<int, 1024> order_{};
   int downstream_u_ = 1;
   int notch_v_ = -1;
 };

@@ -389,7 +389,8 @@ class HardwareNotchDetector {
       if (face_width_px(box, um) >= Scalar(kFaceSeenPx) && elevated(depth, c.u0, c.u1, scan_row, belt_max) < 2) continue;
       Notch<Scalar> n;
       if (!localise(color, box, c, prot, n)) continue;
-      if (out.notches.size() == out.notches.capacity()) return DetectionStatus::TooManyNotches;
+      if (out.notches.size() >= std::min(out.notches.capacity(), std::size_t(core_.cell().max_notches)))
+        return DetectionStatus::TooManyNotches;  // the cell's limit, not what a reused result holds
       out.notches.push_back(n);
     }
     std::sort(out.notches.begin(), out.notches.end(),

@@ -192,7 +192,8 @@ class EdgeNotchDetector {
           const Vector3<Scalar> pc = T.linear().transpose() * (w - T.translation());
           const auto px = cam.project(pc);
           if (px) {
-            if (out.notches.size() == out.notches.capacity()) return DetectionStatus::TooManyNotches;
+            if (out.notches.size() >= std::min(out.notches.capacity(), std::size_t(core_.cell().max_notches)))
+              return DetectionStatus::TooManyNotches;  // the cell's limit, not what a reused result holds
             Notch<Scalar> n;
             n.world = w;
             n.camera = pc;

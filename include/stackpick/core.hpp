@@ -31,6 +31,7 @@
 #include "stackpick/pick/cycle.hpp"
 #include "stackpick/pick/intercept.hpp"
 #include "stackpick/pick/servo_phases.hpp"
+#include "stackpick/pick/transfer.hpp"
 #include "stackpick/pick/types.hpp"
 #include "stackpick/pick/zigzag.hpp"
 #include "stackpick/servo/dls.hpp"

@@ -3,7 +3,7 @@
 // (HardwareNotchDetector, thesis 4.2) and fuzz_detect_edges (EdgeNotchDetector, thesis
 // 4.1; STACKPICK_FUZZ_EDGES).
 //
-// Input layout (tests/fuzz/README.md): byte 0 width, byte 1 height, byte 2 flags, byte 3
+// Input layout (docs/reliability.md): byte 0 width, byte 1 height, byte 2 flags, byte 3
 // focal length, bytes 4..7 ROI, then the BGR pixels row by row, then the 16-bit
 // little-endian depth; a short input is read cyclically. Properties: the constructor
 // and detect() throw only stackpick::InvalidArgument (configuration or image kind); a

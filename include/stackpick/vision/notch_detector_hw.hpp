@@ -386,7 +386,17 @@ class HardwareNotchDetector {
       if (c.u0 <= iso_.x + 1 || c.u1 >= iso_.x + iso_.width - 2) continue;  // cut by the isolation
       // Where the notch's face projects wide enough for depth to resolve it, part of the
       // strip stands above the support; a run on the belt only is colour, not a notch.
-      if (face_width_px(box, um) >= Scalar(kFaceSeenPx) && elevated(depth, c.u0, c.u1, scan_row, belt_max) < 2) continue;
+      if (face_width_px(box, um) >= Scalar(kFaceSeenPx)) {
+        if (elevated(depth, c.u0, c.u1, scan_row, belt_max) < 2) continue;
+        // The outer edge is the face's top, where it stands highest: when the face goes
+        // on in depth past the run's outer end by more than the filters' reach, the run is
+        // only the foot end of a face whose top did not show in colour (low light), and
+        // its outer end is not the notch. A miss, not a false notch.
+        const int side = outer_side(box, um, prot);
+        const int reach = rg + rb + rx + 2;
+        const int from = side > 0 ? c.u1 + 1 : c.u0 - reach - 1;
+        if (side != 0 && elevated(depth, from, from + reach, scan_row, belt_max) > reach) continue;
+      }
       Notch<Scalar> n;
       if (!localise(color, box, c, prot, n)) continue;
       if (out.notches.size() >= std::min(out.notches.capacity(), std::size_t(core_.cell().max_notches)))
@@ -426,6 +436,16 @@ class HardwareNotchDetector {
       if (core_.height_at(depth, u, scan_row(1, u), h) && h > belt_max) ++cnt;
     }
     return cnt;
+  }
+
+  /// Image-u direction (±1) of a notch's outer edge at column u: the face turned away
+  /// from the camera along the belt (thesis 4.1's true notch); 0 when undecidable.
+  int outer_side(const EnvelopeBox<Scalar>& box, Scalar u, Scalar prot) const noexcept {
+    const Scalar ve = box.edge_v0 + box.edge_slope * u;
+    const auto pm = detail::pixel_on_plane(core_.camera(), core_.world_T_camera(), u,
+                                           ve + Scalar(core_.notch_v()) * prot / 2, box.top_height);
+    if (!pm) return 0;
+    return (pm->y() > core_.world_T_camera().translation().y() ? 1 : -1) * core_.downstream_u();
   }
 
   /// Width (px along the row) of a notch face's top-to-foot projection at column u.

@@ -3,17 +3,22 @@ set -euo pipefail
 STACKPICK_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 JOBS="$(nproc 2>/dev/null || echo 2)"
 
-# Installs the packages of scripts/deps.txt that are missing, with apt-get as root or
-# through passwordless sudo; otherwise stops with the exact command to run.
+# Installs the packages of scripts/deps.txt (and of any further lists named, e.g.
+# scripts/deps-ci.txt) that are missing, with apt-get as root or through passwordless
+# sudo; otherwise stops with the exact command to run.
 stackpick_ensure_deps() {
-  local missing=() pkg
-  while read -r pkg; do
-    pkg="${pkg%%#*}"; pkg="${pkg//[[:space:]]/}"
-    [ -z "$pkg" ] && continue
-    if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
-      missing+=("$pkg")
-    fi
-  done < "$STACKPICK_ROOT/scripts/deps.txt"
+  local missing=() pkg list
+  local lists=("$STACKPICK_ROOT/scripts/deps.txt")
+  for list in "$@"; do lists+=("$STACKPICK_ROOT/scripts/$list"); done
+  for list in "${lists[@]}"; do
+    while read -r pkg; do
+      pkg="${pkg%%#*}"; pkg="${pkg//[[:space:]]/}"
+      [ -z "$pkg" ] && continue
+      if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
+        missing+=("$pkg")
+      fi
+    done < "$list"
+  done
   [ ${#missing[@]} -eq 0 ] && return 0
   if ! command -v apt-get >/dev/null 2>&1; then
     echo "stackpick: missing packages (${missing[*]}) and no apt-get here; install their equivalents." >&2

@@ -23,43 +23,6 @@ void check_intrinsics(const stackpick::CameraIntrinsicsd& k) {
   for (double c : k.coeffs) STACKPICK_FUZZ_REQUIRE(std::isfinite(c));
 }
 
-/// Known findings in camera_file.hpp (docs/reliability.md; inputs in
-/// tests/fuzz/regressions/camera_file), skipped here until read_matrix_node() is fixed so
-/// the fuzzer keeps looking for other bugs; STACKPICK_FUZZ_NO_GUARD=1 turns the guard off
-/// and the regression inputs then show them:
-/// 1. an `!!opencv-matrix` whose rows/cols are not plain small integers makes
-///    cv::FileNode >> cv::Mat allocate rows x cols (48 GB seen) before any check;
-/// 2. a ROS-style {rows, cols, data} map with a huge rows or cols overflows the int
-///    product rows * cols (signed overflow, UB) in the size check; a non-numeric
-///    rows/cols reads as INT_MAX (OpenCV's FileNode -> int), so "cols: x" does it too;
-/// 3. an empty key inside a nested map ("  : 50") makes cv::FileStorage::open() throw
-///    std::length_error, which load_camera_file() lets through (it catches cv::Exception).
-bool matrix_headers_guarded(const std::string& path) {
-  static const bool off = std::getenv("STACKPICK_FUZZ_NO_GUARD") != nullptr;
-  if (off) return true;
-  try {
-    cv::FileStorage fs(path, cv::FileStorage::READ);
-    if (!fs.isOpened() || !fs.root().isMap()) return true;
-    for (const cv::FileNode& n : fs.root()) {
-      if (!n.isMap()) continue;
-      const cv::FileNode r = n["rows"], c = n["cols"];
-      if (!n["dt"].isNone()) {
-        if (!r.isInt() || !c.isInt()) return false;
-        const long long rows = int(r), cols = int(c);
-        if (rows < 0 || cols < 0 || rows * cols > 64) return false;
-      } else if (!r.isNone() && !c.isNone()) {
-        // int() of a non-number is INT_MAX in OpenCV: a string "cols" overflows too.
-        const long long prod = static_cast<long long>(int(r)) * int(c);
-        if (prod > INT_MAX || prod < INT_MIN) return false;
-      }
-    }
-  } catch (const cv::Exception&) {
-  } catch (const std::exception&) {
-    return false;  // finding 3
-  }
-  return true;
-}
-
 bool same(const stackpick::CameraIntrinsicsd& a, const stackpick::CameraIntrinsicsd& b) {
   return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
          a.model == b.model && a.coeffs == b.coeffs;
@@ -77,7 +40,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (stackpick_fuzz::opencv_yaml_hang_suspect(data, size)) return -1;  // camera files are a few hundred bytes
   auto& s = stackpick_fuzz::scratch();
   const std::string path = s.write("camera", data, size);
-  if (!matrix_headers_guarded(path)) return -1;
   stackpick::CameraFile cam;
   try {
     cam = stackpick::load_camera_file(path);

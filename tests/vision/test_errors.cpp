@@ -138,3 +138,21 @@ TEST_CASE("Deprojector: per-frame problems are statuses, nothing is thrown", "[v
   CHECK_THROWS_WITH(validate_depth_image(small, 64, 48, "depth"), StartsWith("depth: depth image is 32x24"));
   CHECK_THROWS_WITH(validate_depth_image(cv::Mat(), 64, 48, "depth"), StartsWith("depth: depth image is empty"));
 }
+
+TEST_CASE("load_camera_file refuses the fuzzer's damaged matrix headers by name, without a huge allocation",
+          "[vision][camera_file][errors]") {
+  // tests/fuzz/regressions/camera_file: an !!opencv-matrix with a non-integer cols (OpenCV
+  // allocated 48 GB before any check), ROS rows/cols that overflowed rows * cols, an empty
+  // nested key (std::length_error from cv::FileStorage::open).
+  const std::string dir = std::string(STACKPICK_TEST_DATA_DIR) + "/../fuzz/regressions/camera_file/";
+  for (const char* name : {"opencv_matrix_bad_cols.yaml", "rows_cols_int_overflow.yaml", "empty_key_length_error.yaml"}) {
+    const std::string path = dir + name;
+    REQUIRE(std::ifstream(path).good());
+    try {
+      (void)load_camera_file(path);
+      FAIL("accepted " << path);
+    } catch (const InvalidArgument& e) {
+      CHECK_THAT(e.argument(), StartsWith(path));
+    }
+  }
+}

@@ -33,6 +33,7 @@
 #include <cmath>
 #include <fstream>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,9 @@ namespace detail {
   throw InvalidArgument(path + ": " + field, reason);
 }
 
+/// Camera files hold 3×3, 1×5 or 4×4 matrices; anything far larger is a damaged file.
+inline constexpr int kMaxMatrixEntries = 64;
+
 /// Reads a numeric matrix node (opencv-matrix, ROS rows/cols/data map, or flat sequence)
 /// into row-major values; reports rows/cols (a flat sequence is 1×N).
 inline std::vector<double> read_matrix_node(const cv::FileNode& node, const std::string& path,
@@ -88,6 +92,13 @@ inline std::vector<double> read_matrix_node(const cv::FileNode& node, const std:
   if (node.isNone()) camera_file_error(path, field, "missing key");
   try {
     if (node.isMap() && !node["dt"].isNone()) {  // !!opencv-matrix
+      // OpenCV allocates rows × cols before it checks anything (a damaged header asked
+      // for 48 GB under the fuzzer): only small, integral sizes reach `node >> m`.
+      const cv::FileNode rn = node["rows"], cn = node["cols"];
+      if (!rn.isInt() || !cn.isInt()) camera_file_error(path, field, "matrix rows/cols are not integers");
+      const long long nr = static_cast<int>(rn), nc = static_cast<int>(cn);
+      if (nr < 1 || nc < 1 || nr * nc > kMaxMatrixEntries)
+        camera_file_error(path, field, "matrix size " + std::to_string(nr) + "x" + std::to_string(nc) + " out of range");
       cv::Mat m;
       node >> m;
       if (m.empty() || m.channels() != 1) camera_file_error(path, field, "not a single-channel matrix");
@@ -105,15 +116,28 @@ inline std::vector<double> read_matrix_node(const cv::FileNode& node, const std:
     if (node.isMap()) {  // ROS camera_info: {rows, cols, data}
       if (node["data"].isNone()) camera_file_error(path, field, "matrix map without 'data'");
       data = node["data"];
-      if (!node["rows"].isNone()) rows = static_cast<int>(node["rows"]);
-      if (!node["cols"].isNone()) cols = static_cast<int>(node["cols"]);
+      // A non-number reads as INT_MAX through FileNode's int conversion: integers only,
+      // and small ones, so rows * cols below cannot overflow.
+      for (const char* key : {"rows", "cols"}) {
+        const cv::FileNode d = node[key];
+        if (d.isNone()) continue;
+        if (!d.isInt()) camera_file_error(path, field, std::string("matrix '") + key + "' is not an integer");
+        const int v = static_cast<int>(d);
+        if (v < 0 || v > kMaxMatrixEntries)
+          camera_file_error(path, field, std::string("matrix '") + key + "' out of range: " + std::to_string(v));
+        (key[0] == 'r' ? rows : cols) = v;
+      }
     }
     if (!data.isSeq()) camera_file_error(path, field, "not a matrix or a sequence of numbers");
+    if (data.size() > static_cast<std::size_t>(kMaxMatrixEntries))
+      camera_file_error(path, field, "more than " + std::to_string(kMaxMatrixEntries) + " matrix entries");
     for (const auto& item : data) {
       if (!item.isReal() && !item.isInt()) camera_file_error(path, field, "matrix entry is not a number");
       values.push_back(static_cast<double>(item));
     }
   } catch (const cv::Exception& e) {
+    camera_file_error(path, field, std::string("unreadable matrix (") + e.what() + ")");
+  } catch (const std::length_error& e) {
     camera_file_error(path, field, std::string("unreadable matrix (") + e.what() + ")");
   }
   const int n = static_cast<int>(values.size());
@@ -269,6 +293,8 @@ inline CameraFile load_camera_file(const std::string& path) {
   try {
     if (!fs.open(path, cv::FileStorage::READ)) throw InvalidArgument(path, "cannot open or parse the file");
   } catch (const cv::Exception& e) {
+    throw InvalidArgument(path, std::string("cannot parse the file (") + e.what() + ")");
+  } catch (const std::length_error& e) {  // OpenCV 4.6 on an empty key in a nested map
     throw InvalidArgument(path, std::string("cannot parse the file (") + e.what() + ")");
   }
   const cv::FileNode root = fs.root();

@@ -27,6 +27,11 @@ target_link_libraries(stackpick_test_support INTERFACE Catch2::Catch2WithMain)
 if(_catch_v3)
   target_compile_definitions(stackpick_test_support INTERFACE STACKPICK_CATCH2_V3)
 endif()
+# Tests scale their big loops down under the sanitizers; GCC says so with
+# __SANITIZE_ADDRESS__, clang 14 does not, hence our own macro.
+if(STACKPICK_SANITIZE)
+  target_compile_definitions(stackpick_test_support INTERFACE STACKPICK_TEST_SANITIZED=1)
+endif()
 target_compile_definitions(stackpick_test_support INTERFACE
   STACKPICK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STACKPICK_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared")

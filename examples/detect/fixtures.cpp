@@ -22,6 +22,7 @@ void frame(int shift, cv::Mat& color, cv::Mat& depth) {
   for (int u : {300, 480, 650, 830, 1000}) {
     const int a = u + shift > 640 ? u + shift - 8 : u + shift + 1;
     cv::rectangle(color, cv::Rect(a, 263, 8, 11), cv::Scalar(215, 220, 222), cv::FILLED);
+    cv::rectangle(depth, cv::Rect(a, 263, 8, 11), cv::Scalar(895), cv::FILLED);  // a notch is stack top in depth too
   }
   cv::Mat noise(color.size(), CV_8UC3);
   cv::theRNG().state = 1234u + unsigned(shift);

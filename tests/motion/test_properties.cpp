@@ -14,7 +14,7 @@ using namespace stackpick;
 
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(STACKPICK_TEST_SANITIZED)
 constexpr int kScale = 10;
 #else
 constexpr int kScale = 1;

@@ -84,7 +84,9 @@ TEST_CASE("a stopped belt with a frame-common height error reads not moving and 
     CHECK(thesis.velocity()->velocity.z() == 0.0);
   }
   CHECK(moving == 0);
-  CHECK(raw_moving >= 6);  // the scenario does exercise the failure (8 of 12 seeds)
+  // The scenario does exercise the failure: the raw normal component beyond 5σ on 5–8 of
+  // the 12 seeds depending on compiler and optimiser (a sanity check of the test itself).
+  CHECK(raw_moving >= 3);
 }
 
 TEST_CASE("a moving belt's speed is unchanged by a frame-common height error", "[tracking][belt_plane]") {

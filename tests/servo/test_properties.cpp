@@ -13,16 +13,13 @@
 
 #include "catch.hpp"
 #include "random.hpp"
+#include "sanitized.hpp"
 
 using namespace stackpick;
 
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__) || defined(STACKPICK_TEST_SANITIZED)
-constexpr int kScale = 10;
-#else
-constexpr int kScale = 1;
-#endif
+constexpr int kScale = test::kSanitizedScale;
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 

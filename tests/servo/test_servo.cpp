@@ -16,6 +16,7 @@
 #include "catch.hpp"
 #include "random.hpp"
 #include "reference_linalg.hpp"
+#include "sanitized.hpp"
 
 // Counting allocator: every operator new in this executable goes through here; the
 // count is read around servo steps only (Catch2 itself allocates between them).
@@ -54,14 +55,6 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 using namespace stackpick;
 
 namespace {
-
-#if defined(__SANITIZE_ADDRESS__)
-#define STACKPICK_TEST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define STACKPICK_TEST_SANITIZED 1
-#endif
-#endif
 
 // 1e6 full servo steps take a few seconds in Release; under ASan (5-10x slower) the
 // same loop runs 1e5 of them.

@@ -16,18 +16,13 @@
 #include <vector>
 
 #include "catch.hpp"
+#include "sanitized.hpp"
 #include "sim_trial.hpp"
 
 using namespace stackpick;
 namespace st = stackpick::sim_trial;
 
 namespace {
-
-#if defined(__SANITIZE_ADDRESS__) || defined(STACKPICK_TEST_SANITIZED)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
 
 void check_checkpoint(double speed, const st::Checkpoint& c) {
   std::printf("%.3f m/s after %.0f s: ours %.3f %% (sigma %.3f %%), thesis (1-s avg) %.3f %%, worst prediction 2 s "
@@ -68,14 +63,14 @@ st::Checkpoint run_speed(double speed, std::uint64_t seed, double last) {
 TEST_CASE("rendered sequence at 0.017 m/s with the D455-like lens: speed within 0.5 % after 1 s and 0.2 % after "
           "3 s, predictions 2 s ahead within 1 mm of the ground truth, better than the thesis's method",
           "[tracking][sim]") {
-  const st::Checkpoint c = run_speed(0.017, 2, kSanitized ? 1.0 : 3.0);
+  const st::Checkpoint c = run_speed(0.017, 2, test::kSanitized ? 1.0 : 3.0);
   CHECK(c.ours_rel < c.thesis_rel);  // 0.2 % against 3.2 %: the thesis's method averages the glitch in
 }
 
 TEST_CASE("rendered sequences at 0.014, 0.019, 0.022, 0.024 m/s with the D455-like lens: speed within 0.5 % and "
           "predictions 2 s ahead within 1 mm after 1 s, better than the thesis's method on average",
           "[tracking][sim]") {
-  if (kSanitized) {
+  if (test::kSanitized) {
     SUCCEED("skipped under the sanitizers (rendering cost); the 0.017 m/s case runs");
     return;
   }

@@ -278,6 +278,7 @@ class CellRun {
           // the lift and out of the box run as one blended sequence.
           std::vector<TransferStepd> seq;
           std::vector<CycleState> states;
+          double t_end = -1;  // s, when the sequence must end (the hover sequence: t1)
           if (timing_ == Timing::Fast && cfg_.fast_blend && st == CycleState::Lifting) {
             const PlacePosesd next = cycle.box_fill().next_place(cycle.params().envelope, cycle.params().place);
             const double place_time =
@@ -291,25 +292,26 @@ class CellRun {
             seq = {make_step(st, cmd.move.end, cmd.move.duration, cfg_.fast_blend_box_radius),
                    make_step(CycleState::MovingToStart, params_.start_pose, 0.0, 0.0)};
             states = {st, CycleState::MovingToStart};
-          }
-          if (timing_ == Timing::Fast && cfg_.fast_blend && cfg_.fast_blend_hover_radius > 0 &&
-              st == CycleState::MovingToHover) {
+          } else if (timing_ == Timing::Fast && cfg_.fast_blend && cfg_.fast_blend_hover_radius > 0 &&
+                     st == CycleState::MovingToHover) {
             // the movej to the hover pose blended into the descent; the sequence starts
             // when its end is the touchdown time t1 (the slack is the wait, at P_start)
             const InterceptPland& ip = cycle.intercept_plan();
             seq = {make_step(st, cmd.move.end, cmd.move.duration, cfg_.fast_blend_hover_radius),
                    make_step(CycleState::Descending, ip.down_move.end, ip.down_move.duration, 0.0)};
             states = {st, CycleState::Descending};
-            const double slack = execute_blended(seq, states, ip.t1);
-            if (slack >= 0) {
-              t_leg_end = pending_.front().t_begin;
+            t_end = ip.t1;
+          }
+          if (!seq.empty()) {
+            const BlendedLeg leg = execute_blended(seq, states, t_end);
+            t_leg_end = leg.handover;
+            if (leg.handover >= 0 && t_end >= 0) {  // the hover sequence: it held at P_start until leg.start
+              const double slack = std::max(leg.start - t_before, 0.0);
               t_leg_begin = t_before + slack;
               if (have_attempt) cur.state_time[static_cast<std::size_t>(CycleState::WaitingToDescend)] += slack;
-              t_report_ = ip.down_start;
+              t_report_ = cycle.intercept_plan().down_start;
             }
-            seq.clear();
           }
-          if (!seq.empty()) t_leg_end = execute_blended(seq, states);
           moved = t_leg_end >= 0 || execute_move(make_step(st, cmd.move.end, cmd.move.duration, 0.0));
         }
         if (have_attempt) cur.state_bound[static_cast<std::size_t>(st)] += last_move_bound_;
@@ -525,22 +527,24 @@ class CellRun {
     }
   }
 
+  /// A blended sequence as executed: absolute times (s), −1 when it was not executed.
+  struct BlendedLeg {
+    double start = -1;     ///< the sequence's first sample
+    double handover = -1;  ///< the first leg's end (the next leg's start)
+  };
+
   /// Executes the moves of @p seq as one blended sequence (plan_blended_transfer); the
   /// legs after the first are queued for the commands the cycle will issue for them.
-  /// @return the first leg's handover time (absolute), or −1 when the sequence cannot be
-  /// planned (the caller then executes the command alone).
   /// With @p t_end ≥ 0 the sequence starts at t_end − its duration (the arm holds until
-  /// then) and the return value is that hold (s), or −1 when the sequence is too long to
-  /// end by t_end (nothing is executed).
-  double execute_blended(const std::vector<TransferStepd>& seq, const std::vector<CycleState>& states,
-                         double t_end = -1) {
+  /// then), and is not executed when it is too long to end by t_end.
+  /// @return when the sequence started and the first leg hands over (absolute, s); both
+  /// −1 when nothing was executed (the caller then executes the command alone).
+  BlendedLeg execute_blended(const std::vector<TransferStepd>& seq, const std::vector<CycleState>& states,
+                             double t_end = -1) {
     const BlendedTransferPland plan = plan_blended_transfer(ik_, q_, seq, transfer_);
-    if (!plan.ok()) return -1;
-    double hold = 0;
+    if (!plan.ok()) return {};
     if (t_end >= 0) {
-      hold = t_end - plan.duration - t_;
-      if (hold < -1e-9) return -1;
-      hold = std::max(hold, 0.0);
+      if (t_end - plan.duration - t_ < -1e-9) return {};
       t_ = t_end - plan.duration;  // the sequence's last sample is at t_end
     }
     const double t0 = t_;
@@ -569,7 +573,7 @@ class CellRun {
     for (std::size_t k = 1; k < seq.size(); ++k)
       pending_.push_back({states[k], seq[k].goal, t0 + plan.step_end[k - 1], t0 + plan.step_end[k], bounds[k]});
     last_move_bound_ = bounds[0];
-    return t_end >= 0 ? hold : t0 + plan.step_end[0];
+    return {t0, t0 + plan.step_end[0]};
   }
 
   void execute_samples(const std::vector<double>& time, const std::vector<JointVector>& q) {

@@ -14,7 +14,7 @@ option(STACKPICK_BUILD_TESTS "Build the tests" ${STACKPICK_TOP_LEVEL})
 option(STACKPICK_BUILD_EXAMPLES "Build the examples" ${STACKPICK_TOP_LEVEL})
 option(STACKPICK_BUILD_BENCHMARKS "Build the benchmarks" ${STACKPICK_TOP_LEVEL})
 option(STACKPICK_INSTALL "Generate install rules" ${STACKPICK_TOP_LEVEL})
-option(STACKPICK_WITH_VISION "Provide stackpick::vision (needs OpenCV)" ON)
+option(STACKPICK_WITH_VISION "Provide stackpick::vision and stackpick::sim (need OpenCV)" ON)
 option(STACKPICK_DEV_WARNINGS "Our own code: -Wall -Wextra -Wpedantic -Wshadow -Wconversion as errors" OFF)
 set(STACKPICK_SANITIZE "" CACHE STRING "Sanitizers for tests/examples, e.g. address,undefined")
 
@@ -46,8 +46,14 @@ if(STACKPICK_WITH_VISION)
     target_link_libraries(stackpick_vision INTERFACE stackpick_core
       opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
     target_include_directories(stackpick_vision SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+    # The RGB-D simulator: OpenCV like vision, and vision's camera model (one projection
+    # code path); kept apart so production code that links vision does not get it.
+    add_library(stackpick_sim INTERFACE)
+    add_library(stackpick::sim ALIAS stackpick_sim)
+    set_target_properties(stackpick_sim PROPERTIES EXPORT_NAME sim)
+    target_link_libraries(stackpick_sim INTERFACE stackpick_vision)
   else()
-    message(STATUS "stackpick: OpenCV not found, stackpick::vision is not provided")
+    message(STATUS "stackpick: OpenCV not found, stackpick::vision and stackpick::sim are not provided")
   endif()
 endif()
 

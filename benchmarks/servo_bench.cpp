@@ -144,7 +144,7 @@ BENCHMARK(BM_Stackpick_ServoStep);
 void BM_Stackpick_ServoStepNearSingular(benchmark::State& state) { run_servo(state, data().near_q); }
 BENCHMARK(BM_Stackpick_ServoStepNearSingular);
 
-// The same step with DampingMode::fixed (thesis formula) and the exact measure every cycle.
+// The same step with DampingMode::Fixed (thesis formula) and the exact measure every cycle.
 void BM_Stackpick_ServoStepExactMeasure(benchmark::State& state) {
   const Data& d = data();
   ServoParamsd p;
@@ -199,7 +199,7 @@ void check_against_kdl() {
   Mx.diagonal().tail<3>().setConstant(L);
   weighted.setWeightTS(Mx);
   ServoParamsd p;
-  p.damping = DampingMode::fixed;
+  p.damping = DampingMode::Fixed;
   p.lambda = lambda;
   p.characteristic_length = L;
   p.singularity_scaling = false;
@@ -224,7 +224,7 @@ void check_against_kdl() {
       worst_weighted = std::max(worst_weighted, (ours - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
       // The full servo step, twist in the base frame, no limits in play.
       const auto r = servo.step(q, V, 0.002);
-      if (r.status != ServoStatus::ok) mismatch("servo status (expected ok)", 1.0, 0.0);
+      if (r.status != ServoStatus::Ok) mismatch("servo status (expected ok)", 1.0, 0.0);
       worst_servo = std::max(worst_servo, (r.joint_velocity - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
     }
   std::printf("KDL agreement over %zu configurations (lambda = %.2f, eps = 1e10):\n", 2 * d.far_q.size(), lambda);

@@ -7,7 +7,8 @@
 #include <random>
 #include <vector>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
 
 #include "../tests/tracking/kalman_reference.hpp"
 #include "bench_main.hpp"
@@ -68,18 +69,18 @@ BENCHMARK(BM_Ours_ConveyorEstimatorUpdate);
 
 void BM_Ours_ConveyorEstimatorUpdateFloat(benchmark::State& state) {
   const Sequence& s = sequence();
-  std::vector<std::vector<NotchMeasurementf>> ff;
+  std::vector<std::vector<NotchMeasurement<float>>> ff;
   for (const auto& f : s.frames) {
-    std::vector<NotchMeasurementf> g;
-    for (const auto& m : f) g.push_back(NotchMeasurementf{m.world.cast<float>(), m.sigma.cast<float>()});
+    std::vector<NotchMeasurement<float>> g;
+    for (const auto& m : f) g.push_back(NotchMeasurement<float>{m.world.cast<float>(), m.sigma.cast<float>()});
     ff.push_back(g);
   }
-  ConveyorEstimatorf est;
+  ConveyorEstimator<float> est;
   std::size_t i = 0;
   auto frame = [&](std::size_t j) {
     const NotchFramed d = s.frame(j);
     const auto& g = ff[j % Sequence::kFrames];
-    return NotchFramef{d.timestamp, g.data(), g.size()};
+    return NotchFrame<float>{d.timestamp, g.data(), g.size()};
   };
   for (; i < kWarmup; ++i) est.update(frame(i));
   for (auto _ : state) {

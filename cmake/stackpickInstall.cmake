@@ -1,5 +1,5 @@
-# Install rules: headers, the export sets (core and vision apart, so that a core-only
-# consumer never needs OpenCV), the package config with components, and pkg-config.
+# Install rules: headers, the export sets (core apart from vision and sim, so that a
+# core-only consumer never needs OpenCV), the package config with components, and pkg-config.
 include(CMakePackageConfigHelpers)
 
 set(STACKPICK_CMAKE_DIR "${CMAKE_INSTALL_DATADIR}/cmake/stackpick" CACHE STRING
@@ -12,7 +12,7 @@ install(TARGETS stackpick_core EXPORT stackpickCoreTargets)
 install(EXPORT stackpickCoreTargets NAMESPACE stackpick::
         FILE stackpickCoreTargets.cmake DESTINATION ${STACKPICK_CMAKE_DIR})
 if(STACKPICK_HAVE_VISION)
-  install(TARGETS stackpick_vision stackpick_all EXPORT stackpickVisionTargets)
+  install(TARGETS stackpick_vision stackpick_sim stackpick_all EXPORT stackpickVisionTargets)
   install(EXPORT stackpickVisionTargets NAMESPACE stackpick::
           FILE stackpickVisionTargets.cmake DESTINATION ${STACKPICK_CMAKE_DIR})
 endif()

@@ -78,7 +78,7 @@ int main() {
     worst_speed = std::max(worst_speed, waypoints[k].twist.linear().norm());
     worst_w = std::max(worst_w, waypoints[k].twist.angular().norm());
   }
-  ok = ok && a.status == SampleStatus::ok && waypoints[0].pose.matrix() == hover.matrix() &&
+  ok = ok && a.status == SampleStatus::Ok && waypoints[0].pose.matrix() == hover.matrix() &&
        waypoints[a.count - 1].pose.matrix() == behind_notch.matrix();
   std::printf("approach: %zu waypoints at 1 kHz, max distance from the line %.1e m, peak %.4f m/s, %.4f rad/s\n",
               a.count, worst_line, worst_speed, worst_w);
@@ -93,7 +93,7 @@ int main() {
                             std::abs((waypoints[k].pose.translation() - centre).norm() - swing.path().radius()));
     worst_speed = std::max(worst_speed, waypoints[k].twist.linear().norm());
   }
-  ok = ok && b.status == SampleStatus::ok && waypoints[0].pose.matrix() == lift.matrix() &&
+  ok = ok && b.status == SampleStatus::Ok && waypoints[0].pose.matrix() == lift.matrix() &&
        waypoints[b.count - 1].pose.matrix() == over_box.matrix();
   std::printf("swing:    %zu waypoints at 1 kHz, max distance from the circle %.1e m, peak %.4f m/s\n", b.count,
               worst_circle, worst_speed);

@@ -88,7 +88,7 @@ RunResult run(const char* title, const UrChain& ur10, double beta, const ServoPa
   Vec6 q = start_configuration(ur10, R_des);
   Servo6d servo(ur10, params);
   RunResult out;
-  ServoStatus last = ServoStatus::rejected_input;
+  ServoStatus last = ServoStatus::RejectedInput;
   const int steps = static_cast<int>(0.7 / kBelt / kDt);
   for (int k = 0; k <= steps; ++k) {
     const double t = k * kDt;
@@ -102,7 +102,7 @@ RunResult run(const char* title, const UrChain& ur10, double beta, const ServoPa
     out.min_q5 = std::min(out.min_q5, std::abs(std::remainder(q(4), 2 * pi<double>)));
     for (int j = 0; j < 6; ++j)
       out.within_limits = out.within_limits && std::abs(r.joint_velocity(j)) <= ur10.limits().max_velocity(j);
-    out.rejected = out.rejected || r.status == ServoStatus::rejected_input;
+    out.rejected = out.rejected || r.status == ServoStatus::RejectedInput;
     if (r.status != last) {
       std::printf("  t = %6.3f s  y = %+.3f m  %-30s kappa %s%6.1f  scale %.3f  lambda %.4f m  error %.2f mm\n", t,
                   T.translation().y(), to_string(r.status), r.measure_exact ? "" : "<", r.condition,

@@ -14,7 +14,8 @@
 #include <random>
 #include <vector>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
 
 namespace {
 

@@ -1,4 +1,4 @@
-// 11_tracking_on_sim: conveyor tracking measured on rendered RGB-D sequences (issue #8).
+// 11_tracking_on_sim: conveyor tracking measured on rendered RGB-D sequences.
 //
 // The simulator (include/stackpick/sim) renders the reference cell at 30 fps with its
 // default D455-like depth noise; the real notch detector (HardwareNotchDetector, thesis
@@ -10,7 +10,7 @@
 // test (tests/tracking/sim_trial.hpp).
 //
 //   11_tracking_on_sim          one speed (0.019 m/s), 3 s of frames, plus a stopped belt;
-//                               prints the rows and exits 0 only when issue #8's targets
+//                               prints the rows and exits 0 only when the tracking targets
 //                               hold: speed error <= 0.5 % after 1 s and <= 0.2 % after
 //                               3 s, every prediction 2 s ahead within 1 mm, the stopped
 //                               belt reading 0 within 3 sigma and "not moving".
@@ -26,7 +26,7 @@
 #include <vector>
 
 #include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
 
 #include "../tests/tracking/sim_trial.hpp"
 
@@ -172,6 +172,6 @@ int main(int argc, char** argv) {
     print_stopped(stopped.seed, c);
     std::printf("  not moving and speed within 3 sigma of 0: %s\n", stop_ok ? "ok" : "MISSED");
   }
-  std::printf("%s\n", ok ? "issue #8 targets met on this sequence" : "CHECK FAILED");
+  std::printf("%s\n", ok ? "tracking targets met on this sequence" : "CHECK FAILED");
   return ok ? 0 : 1;
 }

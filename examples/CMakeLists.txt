@@ -12,8 +12,9 @@ endif()
 include(${CMAKE_CURRENT_LIST_DIR}/../cmake/stackpickTooling.cmake)
 
 # Each NN_name.cpp becomes the program NN_name, run by ctest as a smoke test with no
-# arguments in a scratch folder. A file that includes a vision or sim header links
-# stackpick::vision; the others prove they need only stackpick::core.
+# arguments in a scratch folder. A file that includes a sim header links stackpick::sim,
+# one that includes a vision header stackpick::vision; the others prove they need only
+# stackpick::core.
 file(GLOB _examples CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/[0-9][0-9]_*.cpp)
 foreach(_src IN LISTS _examples)
   get_filename_component(_name ${_src} NAME_WE)
@@ -22,7 +23,10 @@ foreach(_src IN LISTS _examples)
     continue()
   endif()
   add_executable(${_name} ${_src})
-  if(_uses_vision)
+  file(STRINGS ${_src} _uses_sim REGEX "#include [<\"]stackpick/sim")
+  if(_uses_sim)
+    target_link_libraries(${_name} PRIVATE stackpick::sim)
+  elseif(_uses_vision)
     target_link_libraries(${_name} PRIVATE stackpick::vision)
   else()
     target_link_libraries(${_name} PRIVATE stackpick::core)

@@ -36,7 +36,8 @@ target_compile_definitions(stackpick_test_support INTERFACE
   STACKPICK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   STACKPICK_SHARED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared")
 
-# Modules whose tests need OpenCV; every other module is tested against core alone.
+# Modules whose tests need OpenCV (and the simulator, for ground truth); every other
+# module is tested against core alone.
 set(STACKPICK_VISION_TEST_MODULES vision sim detect tracking)
 
 # stackpick_module_tests(<module>): tests/<module>/*.cpp -> test_<module>, each test case
@@ -53,7 +54,7 @@ function(stackpick_module_tests module)
       message(STATUS "stackpick tests: skipping ${module} (no OpenCV)")
       return()
     endif()
-    set(_link stackpick::vision)
+    set(_link stackpick::sim)
   endif()
   add_executable(test_${module} ${_sources})
   target_link_libraries(test_${module} PRIVATE ${_link} stackpick_test_support)
@@ -96,7 +97,7 @@ target_link_libraries(stackpick_selfcontained_core PRIVATE stackpick::core)
 stackpick_own_target(stackpick_selfcontained_core)
 if(STACKPICK_HAVE_VISION AND _vision_tus)
   add_library(stackpick_selfcontained_vision OBJECT ${_vision_tus})
-  target_link_libraries(stackpick_selfcontained_vision PRIVATE stackpick::vision)
+  target_link_libraries(stackpick_selfcontained_vision PRIVATE stackpick::sim)
   stackpick_own_target(stackpick_selfcontained_vision)
 endif()
 # C++20 with the dev warnings: the umbrella headers in one TU each (self-containment is
@@ -105,9 +106,9 @@ file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_core_c
 add_library(stackpick_umbrella_cxx20 OBJECT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_core_cxx20.cpp")
 target_link_libraries(stackpick_umbrella_cxx20 PRIVATE stackpick::core)
 if(STACKPICK_HAVE_VISION)
-  file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_vision_cxx20.cpp" CONTENT "#include <stackpick/vision.hpp>\n")
+  file(CONFIGURE OUTPUT "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_vision_cxx20.cpp" CONTENT "#include <stackpick/vision.hpp>\n#include <stackpick/sim.hpp>\n")
   target_sources(stackpick_umbrella_cxx20 PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/selfcontained/umbrella_vision_cxx20.cpp")
-  target_link_libraries(stackpick_umbrella_cxx20 PRIVATE stackpick::vision)
+  target_link_libraries(stackpick_umbrella_cxx20 PRIVATE stackpick::sim)
 endif()
 set_target_properties(stackpick_umbrella_cxx20 PROPERTIES CXX_STANDARD 20 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
 stackpick_own_target(stackpick_umbrella_cxx20)

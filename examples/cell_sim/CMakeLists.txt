@@ -7,7 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_executable(stackpick-cell-sim main.cpp)
-target_link_libraries(stackpick-cell-sim PRIVATE stackpick::vision nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(stackpick-cell-sim PRIVATE stackpick::sim nlohmann_json::nlohmann_json CLI11::CLI11)
 stackpick_own_target(stackpick-cell-sim)
 
 # Smoke test: one speed, 2 cycles, thesis timing only; report.json must exist and parse.

@@ -27,10 +27,12 @@
 #include <stackpick/kinematics/ur.hpp>
 #include <stackpick/kinematics/ur_ik.hpp>
 #include <stackpick/pick/cycle.hpp>
-#include <stackpick/pick/transfer.hpp>
+#include <stackpick/planning/blended_transfer.hpp>
+#include <stackpick/planning/transfer.hpp>
 #include <stackpick/servo/servo.hpp>
 #include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/pick/from_tracking.hpp>
 #include <stackpick/vision/notch_detector_hw.hpp>
 
 #include "cell_config.hpp"
@@ -626,8 +628,8 @@ class CellRun {
       const double step = k == n ? s.duration - dt_ * (n - 1) : dt_;
       if (step <= 0) break;
       const auto r = servo_->step(q_, V, step);
-      if (r.status == ServoStatus::halted_at_joint_limit || r.status == ServoStatus::halted_at_singularity ||
-          r.status == ServoStatus::rejected_input)
+      if (r.status == ServoStatus::HaltedAtJointLimit || r.status == ServoStatus::HaltedAtSingularity ||
+          r.status == ServoStatus::RejectedInput)
         return std::string("servo halted: ") + to_string(r.status);
       q_ = r.next_position;
       t_ += step;

@@ -30,7 +30,7 @@
 #include <vector>
 
 #include <stackpick/vision/camera_file.hpp>
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
 #include <stackpick/vision/notch_detector_hw.hpp>
 #include <stackpick/vision/notch_detector_sim.hpp>
 

@@ -7,7 +7,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_executable(stackpick-render ${CMAKE_CURRENT_SOURCE_DIR}/stackpick_render.cpp)
-target_link_libraries(stackpick-render PRIVATE stackpick::vision nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(stackpick-render PRIVATE stackpick::sim nlohmann_json::nlohmann_json CLI11::CLI11)
 stackpick_own_target(stackpick-render)
 
 # Smoke test: a short sequence (with a separate depth stream and a lens) into a scratch folder.

@@ -1,7 +1,7 @@
 /**
  * @file
  * @brief Umbrella header of stackpick::core (Eigen only): errors, geometry, motion,
- * kinematics, servo, pick and packing. Never includes OpenCV.
+ * kinematics, servo, planning, tracking, pick and packing. Never includes OpenCV.
  */
 #pragma once
 
@@ -26,15 +26,23 @@
 #include "stackpick/motion/time_scaling.hpp"
 #include "stackpick/motion/timed_segment.hpp"
 #include "stackpick/motion/trapezoidal_profile.hpp"
+#include "stackpick/planning/blended_transfer.hpp"
+#include "stackpick/planning/joint_sampling.hpp"
+#include "stackpick/planning/transfer.hpp"
+#include "stackpick/planning/transfer_types.hpp"
 #include "stackpick/packing/envelope.hpp"
 #include "stackpick/packing/gripper_sizing.hpp"
 #include "stackpick/packing/inclined_box.hpp"
 #include "stackpick/pick/cycle.hpp"
 #include "stackpick/pick/intercept.hpp"
 #include "stackpick/pick/servo_phases.hpp"
-#include "stackpick/pick/transfer.hpp"
+#include "stackpick/pick/from_tracking.hpp"
 #include "stackpick/pick/types.hpp"
 #include "stackpick/pick/zigzag.hpp"
 #include "stackpick/servo/dls.hpp"
 #include "stackpick/servo/servo.hpp"
+#include "stackpick/tracking/consecutive_frame_velocity.hpp"
+#include "stackpick/tracking/conveyor_estimator.hpp"
+#include "stackpick/tracking/conveyor_types.hpp"
+#include "stackpick/tracking/notch_tracker.hpp"
 #include "stackpick/version.hpp"

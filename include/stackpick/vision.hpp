@@ -1,7 +1,8 @@
 /**
  * @file
  * @brief Umbrella header of stackpick::vision (adds OpenCV): camera model,
- * registration, deprojection, notch detection, tracking, and the RGB-D simulator.
+ * registration, deprojection, notch detection and stack dimensions. The RGB-D simulator
+ * has its own umbrella, stackpick/sim.hpp (component stackpick::sim).
  */
 #pragma once
 
@@ -16,9 +17,3 @@
 #include "stackpick/vision/notch_detector_hw.hpp"
 #include "stackpick/vision/notch_detector_sim.hpp"
 #include "stackpick/vision/stack_dimensions.hpp"
-#include "stackpick/vision/notch_tracker.hpp"
-#include "stackpick/vision/conveyor_estimator.hpp"
-#include "stackpick/sim/scene.hpp"
-#include "stackpick/sim/ground_truth.hpp"
-#include "stackpick/sim/sensor.hpp"
-#include "stackpick/sim/renderer.hpp"

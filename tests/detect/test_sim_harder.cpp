@@ -21,7 +21,7 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
           "[detect][sim][accuracy]") {
   struct Case {
     std::string name;
-    bool met;  // the issue's bar (>= 98 % found, no false notch, mean <= 0.5 mm) is asserted
+    bool met;  // the bar (>= 98 % found, no false notch, mean <= 0.5 mm) is asserted
     CellScene scene;
     CameraIntrinsicsd k;
     Posed pose;

@@ -68,9 +68,9 @@ TEST_CASE("timed segments sampled at non-finite times return the start or end po
   CHECK(line.pose(7.0).isApprox(b));
   CHECK(line.pose(kNan).isApprox(a));
   std::vector<Posed> out(4);
-  CHECK(seg.sample_poses(-1.0, out.data(), out.size()).status == SampleStatus::invalid_period);
-  CHECK(seg.sample_poses(kInf, out.data(), out.size()).status == SampleStatus::invalid_period);
-  CHECK(seg.sample_poses(1e-12, out.data(), out.size()).status == SampleStatus::invalid_period);  // > 1e8 samples
+  CHECK(seg.sample_poses(-1.0, out.data(), out.size()).status == SampleStatus::InvalidPeriod);
+  CHECK(seg.sample_poses(kInf, out.data(), out.size()).status == SampleStatus::InvalidPeriod);
+  CHECK(seg.sample_poses(1e-12, out.data(), out.size()).status == SampleStatus::InvalidPeriod);  // > 1e8 samples
 }
 
 TEST_CASE("slerp of unit quaternions is finite at the antipode, at identity and for t outside [0, 1]",

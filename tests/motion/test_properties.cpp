@@ -1,4 +1,4 @@
-// Property tests of the motion module on seeded random input (issue #11): slerp stays
+// Property tests of the motion module on seeded random input: slerp stays
 // on the unit sphere and on the great circle between its ends, and every sample of a
 // circular arc lies on its circle, in its plane, between its ends. 10^6 slerp cases
 // (~0.1 µs each); under AddressSanitizer (CI) a tenth.

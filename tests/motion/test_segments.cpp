@@ -306,7 +306,7 @@ TEST_CASE("fixed-period sampling equals per-sample evaluation, ends included", "
       for (int which = 0; which < 2; ++which) {
         const SampleResult res = which == 0 ? arc.sample_poses(period, poses.data(), poses.size())
                                             : line.sample_poses(period, poses.data(), poses.size());
-        REQUIRE(res.status == SampleStatus::ok);
+        REQUIRE(res.status == SampleStatus::Ok);
         const double T = which == 0 ? arc.duration() : line.duration();
         REQUIRE(res.count == static_cast<std::size_t>(std::ceil(T / period - 1e-9)) + 1);
         for (std::size_t k = 0; k < res.count; ++k) {
@@ -320,7 +320,7 @@ TEST_CASE("fixed-period sampling equals per-sample evaluation, ends included", "
         REQUIRE(last.matrix() == (which == 0 ? arc.path().end() : line.path().end()).matrix());
       }
       const SampleResult all = arc.sample_all(period, samples.data(), samples.size());
-      REQUIRE(all.status == SampleStatus::ok);
+      REQUIRE(all.status == SampleStatus::Ok);
       for (std::size_t k = 0; k < all.count; ++k) {
         const CartesianSampled ref = arc.sample(samples[k].time);
         worst_twist = std::max(worst_twist, (samples[k].twist.coeffs() - ref.twist.coeffs()).norm() +
@@ -335,17 +335,17 @@ TEST_CASE("fixed-period sampling equals per-sample evaluation, ends included", "
   const std::size_t need = seg.sample_count(0.001);
   REQUIRE(need > 2);
   const SampleResult small = seg.sample_poses(0.001, poses.data(), need - 1);
-  CHECK(small.status == SampleStatus::capacity_too_small);
+  CHECK(small.status == SampleStatus::CapacityTooSmall);
   CHECK(small.count == need);
-  CHECK(seg.sample_poses(0.0, poses.data(), poses.size()).status == SampleStatus::invalid_period);
-  CHECK(seg.sample_poses(std::nan(""), poses.data(), poses.size()).status == SampleStatus::invalid_period);
+  CHECK(seg.sample_poses(0.0, poses.data(), poses.size()).status == SampleStatus::InvalidPeriod);
+  CHECK(seg.sample_poses(std::nan(""), poses.data(), poses.size()).status == SampleStatus::InvalidPeriod);
   std::size_t calls = 0;
   double last_t = -1;
   const SampleResult cb = seg.for_each_sample(0.001, need, [&](const CartesianSampled& smp) {
     ++calls;
     last_t = smp.time;
   });
-  CHECK(cb.status == SampleStatus::ok);
+  CHECK(cb.status == SampleStatus::Ok);
   CHECK(calls == need);
   CHECK(last_t == seg.duration());
 }
@@ -420,7 +420,7 @@ TEMPLATE_TEST_CASE("segments in float and double", "[motion][segment]", float, d
       CircularSegment<S>::from_interim(a, Vector3<S>(S(0.7), S(0.1), S(0.5)), b);
   const auto timed = time_double_s(arc, CartesianLimits<S>{});
   std::vector<Pose<S>> out(timed.sample_count(S(0.001)));
-  REQUIRE(timed.sample_poses(S(0.001), out.data(), out.size()).status == SampleStatus::ok);
+  REQUIRE(timed.sample_poses(S(0.001), out.data(), out.size()).status == SampleStatus::Ok);
   S worst = 0;
   for (const auto& T : out) worst = std::max(worst, std::abs((T.translation() - arc.centre()).norm() - arc.radius()));
   CHECK(worst < tol * 10);
@@ -436,7 +436,7 @@ TEST_CASE("for_each_pose and sample_poses agree under every profile", "[motion][
     const CircularSegmentd arc = random_arc(rng, alpha);
     auto compare = [&](const auto& traj) {
       const SampleResult a = traj.sample_poses(0.002, poses.data(), poses.size());
-      REQUIRE(a.status == SampleStatus::ok);
+      REQUIRE(a.status == SampleStatus::Ok);
       std::size_t calls = 0;
       double worst = 0;
       const SampleResult b = traj.for_each_pose(0.002, poses.size(), [&](std::size_t k, double t, const Posed& T) {

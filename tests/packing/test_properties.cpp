@@ -1,4 +1,4 @@
-// Property tests of the packing module on seeded random boxes and fills (issue #11):
+// Property tests of the packing module on seeded random boxes and fills:
 // every place pose puts the held stack inside the box (between the end walls, on the
 // centre line, from floor_clearance above the floor up), the pre-place pose straight
 // above it out of the opening, the jaws along -B_z; BoxFill never books past the far

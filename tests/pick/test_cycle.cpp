@@ -370,27 +370,27 @@ TEST_CASE("cycle parameters are checked by name", "[pick][cycle][errors]") {
 }
 
 TEST_CASE("the cycle runs in single precision too", "[pick][cycle]") {
-  PickCyclef cycle;
-  CycleInputf in;
-  in.robot.tool = CycleParamsf::default_start_pose();
+  PickCycle<float> cycle;
+  CycleInput<float> in;
+  in.robot.tool = CycleParams<float>::default_start_pose();
   std::uint32_t last = 0;
   for (int i = 0; i < 20000 && cycle.state() != CycleState::Finished; ++i) {
-    NotchObservationf n;
+    NotchObservation<float> n;
     n.position = Eigen::Vector3f(0.672f, -0.25f, 0.105f);
     n.time = in.time;
     n.position_std = 0.002f;
-    ConveyorEstimatef c;
+    ConveyorEstimate<float> c;
     c.velocity = Eigen::Vector3f(0, 0.019f, 0);
     in.perception.notch = n;
     in.perception.conveyor = c;
     in.perception.stack_thickness = 0.155f;
-    const CycleOutputf out = cycle.step(in);
+    const CycleOutput<float> out = cycle.step(in);
     if (out.command.id == last) {
       in.time += 0.05f;
       continue;
     }
     last = out.command.id;
-    const CycleCommandf& cmd = out.command;
+    const CycleCommand<float>& cmd = out.command;
     if (cmd.type == CommandType::MoveLinear) {
       in.time += cmd.move.duration;
       in.robot.tool = cmd.move.end;

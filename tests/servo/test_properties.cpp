@@ -1,4 +1,4 @@
-// Property tests of the servo on seeded random closed-loop runs (issue #11): random
+// Property tests of the servo on seeded random closed-loop runs: random
 // parameters (every damping law, both margin policies and twist meanings), random
 // start configurations, twists from tiny to absurd, random cycle times and, now and
 // then, non-finite input. Every step: a finite command within the joint speed limits,
@@ -34,8 +34,8 @@ ServoParamsd random_params(test::Random& rng) {
   p.hard_stop_singularity_threshold = p.lower_singularity_threshold + rng.uniform(1, 20);
   p.scale_recovery_rate = rng.integer(0, 4) == 0 ? std::numeric_limits<double>::infinity() : rng.uniform(0.1, 20);
   p.joint_margin = rng.uniform(0, 0.3);
-  p.margin_policy = rng.integer(0, 1) ? JointMarginPolicy::halt : JointMarginPolicy::lock_joint;
-  p.twist_reference = rng.integer(0, 1) ? TwistReference::tool_point : TwistReference::frame_origin;
+  p.margin_policy = rng.integer(0, 1) ? JointMarginPolicy::Halt : JointMarginPolicy::LockJoint;
+  p.twist_reference = rng.integer(0, 1) ? TwistReference::ToolPoint : TwistReference::FrameOrigin;
   p.exact_measure = rng.integer(0, 3) == 0;
   return p;
 }
@@ -71,12 +71,12 @@ TEST_CASE("random closed-loop servo runs: finite, within the speed limits, never
       REQUIRE(r.joint_velocity.allFinite());
       REQUIRE(r.next_position.allFinite());
       if (bad <= 2) {
-        REQUIRE(r.status == ServoStatus::rejected_input);
+        REQUIRE(r.status == ServoStatus::RejectedInput);
         REQUIRE(r.joint_velocity.isZero(0));
         ++rejected;
         continue;
       }
-      REQUIRE(r.status != ServoStatus::rejected_input);
+      REQUIRE(r.status != ServoStatus::RejectedInput);
       for (int j = 0; j < 6; ++j) {
         REQUIRE(std::abs(r.joint_velocity(j)) <= lim.max_velocity(j) * (1 + 1e-12));
         // Inside the band [lower + m, upper - m], the command never leaves it.
@@ -91,11 +91,11 @@ TEST_CASE("random closed-loop servo runs: finite, within the speed limits, never
       REQUIRE(r.damping >= 0.0);
       REQUIRE(std::isfinite(r.damping));
       REQUIRE(r.velocity_limited == (r.velocity_scale < 1.0));
-      if (r.status == ServoStatus::halted_at_joint_limit || r.status == ServoStatus::halted_at_singularity)
+      if (r.status == ServoStatus::HaltedAtJointLimit || r.status == ServoStatus::HaltedAtSingularity)
         REQUIRE(r.joint_velocity.isZero(0));
       if (!p.singularity_scaling) {
-        REQUIRE(r.status != ServoStatus::halted_at_singularity);
-        REQUIRE(r.status != ServoStatus::decelerating_for_singularity);
+        REQUIRE(r.status != ServoStatus::HaltedAtSingularity);
+        REQUIRE(r.status != ServoStatus::DeceleratingForSingularity);
       }
       q = r.next_position;
     }

@@ -115,7 +115,7 @@ TEST_CASE("the constructed singular configurations are singular", "[servo]") {
 TEST_CASE("J q̇ = V far from singularities, for both twist meanings", "[servo]") {
   const UrChain chain = ur10<double>();
   test::Random rng(201);
-  for (TwistReference ref : {TwistReference::tool_point, TwistReference::frame_origin}) {
+  for (TwistReference ref : {TwistReference::ToolPoint, TwistReference::FrameOrigin}) {
     ServoParamsd p;
     p.twist_reference = ref;
     Servo6d servo(chain, p);
@@ -129,12 +129,12 @@ TEST_CASE("J q̇ = V far from singularities, for both twist meanings", "[servo]"
       const Twistd V_X = random_twist(rng, 0.02, 0.04);
       servo.reset();
       const auto r = servo.step(q, V_X, base_T_X, 0.002);
-      REQUIRE(r.status == ServoStatus::ok);
+      REQUIRE(r.status == ServoStatus::Ok);
       REQUIRE(r.damping == 0.0);
       // Independent truth for the TCP twist in the base frame.
       const Posed T = chain.forward(q);
       Vector6<double> expected;
-      if (ref == TwistReference::tool_point) {
+      if (ref == TwistReference::ToolPoint) {
         expected = rotate_twist(base_T_X.linear(), V_X).coeffs();
       } else {  // full adjoint, then the TCP point's velocity v + ω × p_tcp
         expected = shift_twist(transform_twist(base_T_X, V_X), T.translation()).coeffs();
@@ -153,7 +153,7 @@ TEST_CASE("the two twist meanings agree without rotation and differ by ω × r w
   q << 3.0, -1.2, 1.6, -1.97, -1.57, 0.0;
   const Posed base_T_A = make_pose(exp_so3(Eigen::Vector3d(pi<double>, 0, 0)), Eigen::Vector3d(0.8, 0.0, 0.0));
   ServoParamsd tool, origin;
-  origin.twist_reference = TwistReference::frame_origin;
+  origin.twist_reference = TwistReference::FrameOrigin;
   Servo6d s_tool(chain, tool), s_origin(chain, origin);
   const Twistd along_belt(Eigen::Vector3d(0.0, 0.019, 0.0), Eigen::Vector3d::Zero());
   const auto a = s_tool.step(q, along_belt, base_T_A, 0.002), b = s_origin.step(q, along_belt, base_T_A, 0.002);
@@ -182,7 +182,7 @@ TEST_CASE("q̇ is finite and within the speed limits over many configurations, s
     const auto r = servo.step(q, V, 0.002);
     bool ok = detail::all_finite(r.joint_velocity) && detail::all_finite(r.next_position);
     for (int j = 0; j < 6; ++j) ok = ok && std::abs(r.joint_velocity(j)) <= vmax(j) * (1 + 1e-12);
-    ok = ok && r.status != ServoStatus::rejected_input && r.singularity_scale >= 0 && r.singularity_scale <= 1;
+    ok = ok && r.status != ServoStatus::RejectedInput && r.singularity_scale >= 0 && r.singularity_scale <= 1;
     if (!ok) {
       INFO("configuration " << k << " kind " << kind << " status " << to_string(r.status));
       REQUIRE(ok);
@@ -190,10 +190,10 @@ TEST_CASE("q̇ is finite and within the speed limits over many configurations, s
     ++by_status[static_cast<int>(r.status)];
   }
   // Every law was exercised.
-  CHECK(by_status[static_cast<int>(ServoStatus::ok)] > 0);
-  CHECK(by_status[static_cast<int>(ServoStatus::velocity_limited)] > 0);
-  CHECK(by_status[static_cast<int>(ServoStatus::decelerating_for_singularity)] > 0);
-  CHECK(by_status[static_cast<int>(ServoStatus::halted_at_singularity)] > 0);
+  CHECK(by_status[static_cast<int>(ServoStatus::Ok)] > 0);
+  CHECK(by_status[static_cast<int>(ServoStatus::VelocityLimited)] > 0);
+  CHECK(by_status[static_cast<int>(ServoStatus::DeceleratingForSingularity)] > 0);
+  CHECK(by_status[static_cast<int>(ServoStatus::HaltedAtSingularity)] > 0);
 }
 
 TEST_CASE("at an exact singularity the adaptive laws damp fully and the fixed law keeps its λ", "[servo]") {
@@ -204,12 +204,12 @@ TEST_CASE("at an exact singularity the adaptive laws damp fully and the fixed la
   ServoParamsd p;
   p.singularity_scaling = false;  // damping alone
   p.exact_measure = true;
-  for (DampingMode mode : {DampingMode::fixed, DampingMode::sigma_min, DampingMode::manipulability}) {
+  for (DampingMode mode : {DampingMode::Fixed, DampingMode::SigmaMin, DampingMode::Manipulability}) {
     p.damping = mode;
     Servo6d servo(chain, p);
     const auto r = servo.step(q, V, 0.002);
-    CHECK(r.status == ServoStatus::ok);
-    CHECK(r.damping == Approx(mode == DampingMode::fixed ? p.lambda : p.lambda_max));
+    CHECK(r.status == ServoStatus::Ok);
+    CHECK(r.damping == Approx(mode == DampingMode::Fixed ? p.lambda : p.lambda_max));
     CHECK(r.measure_exact);
     CHECK(r.sigma_min < 1e-7);
     // the DLS result for that λ, computed independently through the SVD filter
@@ -226,10 +226,10 @@ TEST_CASE("bad input is rejected with a zero command and never passed on", "[ser
   q << 3.0, -1.2, 1.6, -1.97, -1.57, 0.0;
   const Twistd V(Eigen::Vector3d(0.0, 0.02, 0.0), Eigen::Vector3d::Zero());
   const auto good = servo.step(q, V, 0.002);
-  REQUIRE(good.status == ServoStatus::ok);
+  REQUIRE(good.status == ServoStatus::Ok);
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   auto expect_rejected = [&](const ServoResult<6>& r) {
-    CHECK(r.status == ServoStatus::rejected_input);
+    CHECK(r.status == ServoStatus::RejectedInput);
     CHECK(r.joint_velocity.isZero(0.0));
     CHECK(r.next_position == q);  // the last accepted q
   };
@@ -256,7 +256,7 @@ TEST_CASE("bad input is rejected with a zero command and never passed on", "[ser
   Servo6d fresh(chain);
   CHECK(fresh.step(bad_q, V, 0.002).next_position.isZero(0.0));
   // And the servo carries on normally afterwards.
-  CHECK(servo.step(q, V, 0.002).status == ServoStatus::ok);
+  CHECK(servo.step(q, V, 0.002).status == ServoStatus::Ok);
 }
 
 TEST_CASE("configuration errors throw with the parameter's name", "[servo][errors]") {
@@ -267,7 +267,7 @@ TEST_CASE("configuration errors throw with the parameter's name", "[servo][error
     set(p);
     return Servo6d(chain, p);
   };
-  CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.damping = DampingMode::fixed; p.lambda = 0; }),
+  CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.damping = DampingMode::Fixed; p.lambda = 0; }),
                     StartsWith("params.lambda:"));
   CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.lambda = std::numeric_limits<double>::quiet_NaN(); }),
                     StartsWith("params.lambda:"));
@@ -306,7 +306,7 @@ TEST_CASE("speed limits scale all joints by one factor: the Cartesian direction 
     const Twistd V(rng.unit() * 30.0, rng.unit() * 60.0);  // far too fast
     servo.reset();
     const auto r = servo.step(q, V, 0.002);
-    REQUIRE(r.status == ServoStatus::velocity_limited);
+    REQUIRE(r.status == ServoStatus::VelocityLimited);
     REQUIRE(r.velocity_limited);
     REQUIRE(r.velocity_scale < 1);
     // J q̇ = s V exactly (same direction), and the fastest joint is at its limit.
@@ -324,27 +324,27 @@ TEST_CASE("joint margins: motion toward a limit stops, motion away is free", "[s
   const Twistd away(Vector6<double>(-toward.coeffs()));
   Servo6d halt(chain);
   auto r = halt.step(q, toward, 0.002);
-  CHECK(r.status == ServoStatus::halted_at_joint_limit);
+  CHECK(r.status == ServoStatus::HaltedAtJointLimit);
   CHECK(r.joint_velocity.isZero(0.0));
   r = halt.step(q, away, 0.002);
-  CHECK(r.status == ServoStatus::ok);
+  CHECK(r.status == ServoStatus::Ok);
   CHECK(r.joint_velocity(0) == Approx(-0.1).epsilon(1e-9));
   // Outside the margin, but the next position would enter it: stopped before it.
   Vec6 q_edge = q;
   q_edge(0) = 2 * pi<double> - 0.1 - 1e-4;
-  CHECK(halt.step(q_edge, toward, 0.002).status == ServoStatus::halted_at_joint_limit);  // 0.1·0.002 > 1e-4
+  CHECK(halt.step(q_edge, toward, 0.002).status == ServoStatus::HaltedAtJointLimit);  // 0.1·0.002 > 1e-4
   q_edge(0) = 2 * pi<double> - 0.1 - 1e-3;
-  CHECK(halt.step(q_edge, toward, 0.002).status == ServoStatus::ok);
+  CHECK(halt.step(q_edge, toward, 0.002).status == ServoStatus::Ok);
 
   // lock_joint: the base joint is held, the others make the closest achievable twist.
   ServoParamsd p;
-  p.margin_policy = JointMarginPolicy::lock_joint;
+  p.margin_policy = JointMarginPolicy::LockJoint;
   Servo6d lock(chain, p);
   Twistd mixed(Eigen::Vector3d(0.02, 0.03, -0.01), Eigen::Vector3d(0.0, 0.05, 0.02));
   if (Servo6d(chain).step(q, mixed, 0.002).joint_velocity(0) < 0) mixed = -mixed;  // make it need +q1
-  REQUIRE(Servo6d(chain).step(q, mixed, 0.002).status == ServoStatus::halted_at_joint_limit);
+  REQUIRE(Servo6d(chain).step(q, mixed, 0.002).status == ServoStatus::HaltedAtJointLimit);
   r = lock.step(q, mixed, 0.002);
-  CHECK(r.status == ServoStatus::ok);
+  CHECK(r.status == ServoStatus::Ok);
   CHECK(r.locked_joints == 1u);
   CHECK(r.joint_velocity(0) == 0.0);
   CHECK(r.joint_velocity.tail<5>().norm() > 0);
@@ -398,7 +398,7 @@ TEST_CASE("singularity hysteresis: a slow approach and retreat give a monotone p
   // leaving curve) and returns to 1.
   for (std::size_t i = approach + 1; i < p.scale.size(); ++i) REQUIRE(p.scale[i] >= p.scale[i - 1]);
   CHECK(p.scale.back() == 1.0);
-  CHECK(p.status.back() == ServoStatus::ok);
+  CHECK(p.status.back() == ServoStatus::Ok);
   // ok → decelerating → ok: two transitions, no chatter.
   CHECK(transitions(p.status) == 2);
   CHECK(servo.leave_scale(25.0) > servo.approach_scale(25.0));
@@ -418,7 +418,7 @@ TEST_CASE("beyond the hard stop: halted while approaching, leaving always possib
   run_wrist(servo, q, 500, -0.05, p);
   REQUIRE(p.kappa[0] > 30.0);
   for (std::size_t i = 0; i < 500; ++i) {  // exactly halted, every cycle, no flicker
-    REQUIRE(p.status[i] == ServoStatus::halted_at_singularity);
+    REQUIRE(p.status[i] == ServoStatus::HaltedAtSingularity);
     REQUIRE(p.scale[i] == 0.0);
   }
   run_wrist(servo, q, 6000, +0.05, p);
@@ -445,7 +445,7 @@ TEST_CASE("motion tangent to the singular set does not flicker between the curve
   for (int k = 0; k < 1000; ++k) {
     const Twistd V(Vector6<double>(chain.jacobian(q) * (Vec6() << 0.05, 0, 0, 0, 0, 0).finished()));
     const auto r = servo.step(q, V, 0.002);
-    REQUIRE(r.status == ServoStatus::decelerating_for_singularity);
+    REQUIRE(r.status == ServoStatus::DeceleratingForSingularity);
     scale.push_back(r.singularity_scale);
     q = r.next_position;
   }
@@ -461,9 +461,9 @@ TEST_CASE("a servo step never allocates", "[servo][realtime]") {
   const UrChain chain = ur10<double>();
   test::Random rng(204);
   ServoParamsd lock;
-  lock.margin_policy = JointMarginPolicy::lock_joint;
+  lock.margin_policy = JointMarginPolicy::LockJoint;
   ServoParamsd manip;
-  manip.damping = DampingMode::manipulability;
+  manip.damping = DampingMode::Manipulability;
   manip.exact_measure = true;
   std::vector<Servo6d> servos{Servo6d(chain), Servo6d(chain, lock), Servo6d(chain, manip)};
   std::vector<Vec6> qs;
@@ -503,7 +503,7 @@ TEST_CASE("float servo: J q̇ = V far away, finite and limited everywhere", "[se
     const auto r = servo.step(q, V, 0.002f);
     REQUIRE(detail::all_finite(r.joint_velocity));
     for (int j = 0; j < 6; ++j) REQUIRE(std::abs(r.joint_velocity(j)) <= chain.limits().max_velocity(j) * 1.00001f);
-    if (k % 5 == 0 && r.status == ServoStatus::ok && condition(chain_d, qd) < 10) {
+    if (k % 5 == 0 && r.status == ServoStatus::Ok && condition(chain_d, qd) < 10) {
       ++far;
       worst = std::max(worst, (chain.jacobian(q) * r.joint_velocity - r.tcp_twist).norm() /
                                   std::max(1e-3, static_cast<double>(r.tcp_twist.norm())));
@@ -536,7 +536,7 @@ TEST_CASE("a redundant 7-joint chain servos with the 6x6 form", "[servo]") {
     const Twistd V = random_twist(rng, 0.02, 0.05);
     servo.reset();
     const auto r = servo.step(q, V, 0.002);
-    if (r.status != ServoStatus::ok || r.damping != 0.0) continue;
+    if (r.status != ServoStatus::Ok || r.damping != 0.0) continue;
     ++tested;
     REQUIRE((arm.jacobian(q) * r.joint_velocity - V.coeffs()).norm() < 1e-11);
     // minimum norm: q̇ lies in the row space of J (orthogonal to its null space)

@@ -1,4 +1,4 @@
-// The alternative issue #8 names: a constant-velocity Kalman filter over all tracks
+// The usual alternative: a constant-velocity Kalman filter over all tracks
 // jointly, per axis state [v, p_1 … p_16] (shared velocity, one position per track
 // slot), velocity random walk with spectral density q ((m/s)²/s), 4σ innovation gate.
 // Test-only: it exists to measure the choice made in ConveyorEstimator
@@ -10,7 +10,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include <stackpick/vision/notch_tracker.hpp>
+#include <stackpick/tracking/notch_tracker.hpp>
 
 namespace stackpick::test {
 

@@ -1,4 +1,4 @@
-// Conveyor tracking on rendered RGB-D sequences (issue #8), shared by
+// Conveyor tracking on rendered RGB-D sequences, shared by
 // tests/tracking/test_sim_sequences.cpp and examples/11_tracking_on_sim.cpp.
 //
 // Two steps, so one rendering serves several estimator runs:
@@ -18,7 +18,8 @@
 #include <vector>
 
 #include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
 #include <stackpick/vision/notch_detector_hw.hpp>
 
 namespace stackpick::sim_trial {
@@ -139,7 +140,7 @@ inline Trial run_sim_trial(const std::vector<Frame>& frames, const std::vector<d
                            const ConveyorEstimatorParamsd& params = ConveyorEstimatorParamsd(),
                            double horizon = 2.0) {
   ConveyorEstimatord est(params);
-  ConsecutiveFrameVelocityd thesis;  // 1-s average, as issue #8 quotes it
+  ConsecutiveFrameVelocityd thesis;  // 1-s average, the window the targets are quoted over
   std::vector<NotchMeasurementd> meas;
   Trial out;
   double sum = 0, sum2 = 0;

@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include <stackpick/vision/notch_tracker.hpp>
+#include <stackpick/tracking/notch_tracker.hpp>
 
 namespace stackpick::test {
 

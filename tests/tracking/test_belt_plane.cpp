@@ -8,7 +8,8 @@
 #include <limits>
 #include <random>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
 
 #include "catch.hpp"
 #include "synthetic_belt.hpp"

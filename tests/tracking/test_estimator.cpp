@@ -8,7 +8,9 @@
 #include <set>
 #include <type_traits>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
+#include <stackpick/pick/from_tracking.hpp>
 
 #include "catch.hpp"
 #include "random.hpp"

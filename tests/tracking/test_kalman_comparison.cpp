@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <vector>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
 
 #include "catch.hpp"
 #include "kalman_reference.hpp"

@@ -1,4 +1,4 @@
-// Conveyor tracking on rendered RGB-D sequences through the real detector (issue #8), at
+// Conveyor tracking on rendered RGB-D sequences through the real detector, at
 // the five Table 6.2 speeds: the simulator renders the reference cell (30 fps, D455-like
 // depth noise and lens distortion), HardwareNotchDetector finds the notches in the images
 // alone, ConveyorEstimator and the thesis's consecutive-frame method (section 6.2.2) run on
@@ -33,10 +33,10 @@ void check_checkpoint(double speed, const st::Checkpoint& c) {
               << " %, prediction " << 1e3 * c.pred_err << " mm over " << c.predictions << " notches, z " << c.pred_z);
   REQUIRE(c.has_ours);
   REQUIRE(c.has_thesis);
-  CHECK(c.ours_rel <= (c.time < 2 ? 0.005 : 0.002));  // issue #8: 0.5 % after 1 s, 0.2 % after 3 s
+  CHECK(c.ours_rel <= (c.time < 2 ? 0.005 : 0.002));  // target: 0.5 % after 1 s, 0.2 % after 3 s
   CHECK(c.moving);
   CHECK(c.predictions >= 6);  // the reference view holds all 8 notches of the line
-  CHECK(c.pred_err <= 1e-3);  // issue #8: 2 s ahead within 1 mm
+  CHECK(c.pred_err <= 1e-3);  // target: 2 s ahead within 1 mm
   CHECK(c.pred_z <= 4);       // and the predicted sigma is honest about it
   // The fit's uncertainty is below the thesis method's at every checkpoint (structural:
   // all samples against two end frames); errors are single draws, compared in aggregate.

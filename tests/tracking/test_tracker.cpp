@@ -5,8 +5,9 @@
 #include <map>
 #include <set>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
-#include <stackpick/vision/notch_tracker.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
+#include <stackpick/tracking/notch_tracker.hpp>
 
 #include "catch.hpp"
 #include "synthetic_belt.hpp"

@@ -7,7 +7,8 @@
 #include <map>
 #include <vector>
 
-#include <stackpick/vision/conveyor_estimator.hpp>
+#include <stackpick/tracking/conveyor_estimator.hpp>
+#include <stackpick/tracking/consecutive_frame_velocity.hpp>
 
 #include "synthetic_belt.hpp"
 
@@ -43,7 +44,7 @@ inline TrialResult run_trial(BeltGenerator& gen, const std::vector<double>& chec
   const double end = checkpoint_times.back();
   const std::vector<SynthFrame> frames = gen.sequence(end);
   ConveyorEstimatord est(params);
-  ConsecutiveFrameVelocityd thesis;  // 1-s window, as issue #8 quotes it
+  ConsecutiveFrameVelocityd thesis;  // 1-s window, the window the targets are quoted over
   ConsecutiveFrameParamsd all_params;
   all_params.window = 1e9;
   ConsecutiveFrameVelocityd thesis_all(all_params);

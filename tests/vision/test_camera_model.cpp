@@ -215,7 +215,7 @@ TEST_CASE("inverse Brown-Conrady agrees with librealsense's current project and 
   }
   CHECK(worst_project <= 1e-9);         // same equations, double precision
   CHECK(worst_deproject_px <= 2e-3);    // librealsense iterates in float, 10 times
-  // The issue's figure: a D455 colour lens moves edge pixels by several pixels.
+  // The documented figure: a D455 colour lens moves edge pixels by several pixels.
   CHECK(max_shift > 5.0);
   CHECK(max_shift < 15.0);
 }

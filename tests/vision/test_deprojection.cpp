@@ -146,7 +146,7 @@ TEST_CASE("the robust plane fit recovers a known plane under sensor noise, outli
 
   std::vector<Eigen::Vector3f> ptsf;
   for (const auto& p : pts) ptsf.push_back(p.cast<float>());
-  const PlaneFitResult<float> fitf = fit_plane(ptsf.data(), ptsf.size(), PlaneFitParamsf{});
+  const PlaneFitResult<float> fitf = fit_plane(ptsf.data(), ptsf.size(), PlaneFitParams<float>{});
   REQUIRE(fitf.status == PlaneFitStatus::Ok);
   CHECK(std::abs(fitf.plane.offset - float(d_true)) < 3e-4f);
 

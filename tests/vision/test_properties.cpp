@@ -1,4 +1,4 @@
-// Property tests of the camera model on seeded random cameras (issue #11): for every
+// Property tests of the camera model on seeded random cameras: for every
 // lens model, random intrinsics and moderate random coefficients, deprojection followed
 // by projection returns the pixel, and projection followed by deprojection at the
 // point's depth returns the point, wherever the lens model accepts the input; the

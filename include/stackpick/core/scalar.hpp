@@ -10,6 +10,24 @@
 
 #include <Eigen/Core>
 
+#include "stackpick/core/scalar.hpp"
+
+/**
+ * @brief Declares the short aliases of a class template on Scalar: `Named` for double
+ * and `Namef` for float (Sophus's and manif's convention). Used where float is a real
+ * use: geometry, kinematics, motion, servo and the camera model (per-pixel work).
+ */
+#define STACKPICK_SCALAR_ALIASES(Name) \
+  using Name##d = Name<double>;        \
+  using Name##f = Name<float>
+
+/**
+ * @brief Declares only the double alias `Named` of a class template on Scalar: the
+ * application types (cycle, planning, tracking, detection, packing) are used in double;
+ * their templates still compile for float, spelled out as `Name<float>`.
+ */
+#define STACKPICK_DOUBLE_ALIAS(Name) using Name##d = Name<double>
+
 namespace stackpick {
 
 /// π in the requested precision.

@@ -4,6 +4,7 @@
  */
 #pragma once
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/types.hpp"
 
 namespace stackpick {
@@ -58,7 +59,6 @@ class Twist {
   Vector6Type coeffs_;
 };
 
-using Twistd = Twist<double>;  ///< double-precision twist
-using Twistf = Twist<float>;   ///< single-precision twist
+STACKPICK_SCALAR_ALIASES(Twist);
 
 }  // namespace stackpick

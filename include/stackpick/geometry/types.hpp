@@ -10,6 +10,8 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "stackpick/core/scalar.hpp"
+
 namespace stackpick {
 
 template <typename Scalar> using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
@@ -21,7 +23,6 @@ template <typename Scalar> using Quaternion = Eigen::Quaternion<Scalar>;
 
 /// A rigid transform a_T_b (rotation and translation in metres), Eigen's Isometry.
 template <typename Scalar> using Pose = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
-using Posed = Pose<double>;  ///< double-precision pose
-using Posef = Pose<float>;   ///< single-precision pose
+STACKPICK_SCALAR_ALIASES(Pose);
 
 }  // namespace stackpick

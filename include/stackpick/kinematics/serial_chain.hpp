@@ -51,8 +51,7 @@ struct DhParameters {
   Scalar_ d;             ///< link offset along z (m)
   Scalar_ theta_offset;  ///< added to the joint angle: θ = q + theta_offset (rad)
 };
-using DhParametersd = DhParameters<double>;  ///< double-precision DH row
-using DhParametersf = DhParameters<float>;   ///< single-precision DH row
+STACKPICK_SCALAR_ALIASES(DhParameters);
 
 /**
  * @brief Joint position and velocity limits of an N-joint chain.

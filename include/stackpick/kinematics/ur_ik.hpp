@@ -73,8 +73,7 @@ struct IkSolutions {
   /// @brief End of the valid solutions.
   const JointVector* end() const noexcept { return q.data() + count; }
 };
-using IkSolutionsd = IkSolutions<double>;  ///< double-precision solutions
-using IkSolutionsf = IkSolutions<float>;   ///< single-precision solutions
+STACKPICK_SCALAR_ALIASES(IkSolutions);
 
 namespace detail::kin {
 
@@ -325,8 +324,7 @@ class UrInverseKinematics {
   Pose<Scalar> tool_T_flange_ = Pose<Scalar>::Identity();
 };
 
-using UrInverseKinematicsd = UrInverseKinematics<double>;  ///< double-precision UR IK
-using UrInverseKinematicsf = UrInverseKinematics<float>;   ///< single-precision UR IK
+STACKPICK_SCALAR_ALIASES(UrInverseKinematics);
 
 /**
  * @brief All IK solutions of a UR-shaped chain for one target (see

@@ -78,8 +78,7 @@ struct BlendParams {
   int candidates = 40;
 };
 
-using BlendParamsd = BlendParams<double>;  ///< double precision
-using BlendParamsf = BlendParams<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(BlendParams);
 
 /// Whether blend_moves() produced a trajectory.
 enum class BlendStatus {

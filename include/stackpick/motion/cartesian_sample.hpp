@@ -6,6 +6,7 @@
 
 #include <cstddef>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/twist.hpp"
 #include "stackpick/geometry/types.hpp"
 
@@ -29,8 +30,7 @@ struct CartesianSample {
   Twist<Scalar> acceleration;                      ///< (a_tcp, ω̇), base axes
 };
 
-using CartesianSampled = CartesianSample<double>;  ///< double precision
-using CartesianSamplef = CartesianSample<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(CartesianSample);
 
 namespace detail {
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <type_traits>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/geometry/pose.hpp"
 #include "stackpick/motion/cartesian_sample.hpp"
@@ -296,7 +297,6 @@ class CircularSegment {
   SlerpInterpolator<Scalar> slerp_;
 };
 
-using CircularSegmentd = CircularSegment<double>;  ///< double precision
-using CircularSegmentf = CircularSegment<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(CircularSegment);
 
 }  // namespace stackpick

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/motion/time_scaling.hpp"
 
 namespace stackpick {
@@ -73,7 +74,6 @@ class ConstantVelocityProfile {
   Scalar rate_;
 };
 
-using ConstantVelocityProfiled = ConstantVelocityProfile<double>;  ///< double precision
-using ConstantVelocityProfilef = ConstantVelocityProfile<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(ConstantVelocityProfile);
 
 }  // namespace stackpick

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/motion/time_scaling.hpp"
 
 namespace stackpick {
@@ -153,7 +154,6 @@ class DoubleSProfile {
   Scalar vlim_ = Scalar(0), alim_ = Scalar(0), T0_ = Scalar(0), T_ = Scalar(0), lambda_ = Scalar(1);
 };
 
-using DoubleSProfiled = DoubleSProfile<double>;  ///< double precision
-using DoubleSProfilef = DoubleSProfile<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(DoubleSProfile);
 
 }  // namespace stackpick

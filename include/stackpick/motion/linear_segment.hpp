@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/pose.hpp"
 #include "stackpick/motion/cartesian_sample.hpp"
 #include "stackpick/motion/slerp.hpp"
@@ -136,7 +137,6 @@ class LinearSegment {
   SlerpInterpolator<Scalar> slerp_;
 };
 
-using LinearSegmentd = LinearSegment<double>;  ///< double precision
-using LinearSegmentf = LinearSegment<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(LinearSegment);
 
 }  // namespace stackpick

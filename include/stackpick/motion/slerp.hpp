@@ -217,7 +217,6 @@ class SlerpInterpolator {
   bool parallel_ = true;
 };
 
-using SlerpInterpolatord = SlerpInterpolator<double>;  ///< double precision
-using SlerpInterpolatorf = SlerpInterpolator<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(SlerpInterpolator);
 
 }  // namespace stackpick

@@ -14,6 +14,7 @@
 #include <limits>
 #include <string>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 
 namespace stackpick {
@@ -32,8 +33,7 @@ struct ScalingSample {
   Scalar s_dddot = Scalar(0);  ///< d³s/dt³ (1/s³): the jerk; 0 between the jumps of a trapezoid
 };
 
-using ScalingSampled = ScalingSample<double>;  ///< double precision
-using ScalingSamplef = ScalingSample<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(ScalingSample);
 
 namespace detail {
 

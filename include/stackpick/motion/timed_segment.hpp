@@ -12,6 +12,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/motion/batch_trig.hpp"
 #include "stackpick/motion/cartesian_sample.hpp"
@@ -42,8 +43,7 @@ struct CartesianLimits {
   Scalar angular_jerk = Scalar(10.0);         ///< rad/s³ (DoubleSProfile only)
 };
 
-using CartesianLimitsd = CartesianLimits<double>;  ///< double precision
-using CartesianLimitsf = CartesianLimits<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(CartesianLimits);
 
 /// Limits on the path parameter s (1/s, 1/s², 1/s³) that keep both translation and rotation
 /// within their CartesianLimits.
@@ -100,14 +100,14 @@ ScalingLimits<typename Path::Scalar> scaling_limits(const Path& path, const Cart
 
 /// Outcome of a fixed-period sampling call (real-time path: no exceptions).
 enum class SampleStatus {
-  ok,                  ///< all samples written
-  invalid_period,      ///< period not finite and > 0, or more than 1e8 samples
-  capacity_too_small,  ///< the output holds fewer than the needed count; nothing written
+  Ok,                  ///< all samples written
+  InvalidPeriod,      ///< period not finite and > 0, or more than 1e8 samples
+  CapacityTooSmall,  ///< the output holds fewer than the needed count; nothing written
 };
 
 /// What a fixed-period sampler did: the status and the number of samples (needed or written).
 struct SampleResult {
-  SampleStatus status = SampleStatus::ok;
+  SampleStatus status = SampleStatus::Ok;
   std::size_t count = 0;
 };
 
@@ -170,7 +170,7 @@ class TimedSegment {
    */
   SampleResult sample_poses(Scalar period, Pose<Scalar>* out, std::size_t capacity) const noexcept {
     const SampleResult res = plan_sampling(period, capacity);
-    if (res.status != SampleStatus::ok) return res;
+    if (res.status != SampleStatus::Ok) return res;
     const std::size_t n = res.count;
     const Scalar T = duration();
     Scalar rate[kAngles];
@@ -238,15 +238,15 @@ class TimedSegment {
   SampleResult plan_sampling(Scalar period, std::size_t capacity) const noexcept {
     SampleResult res;
     res.count = sample_count(period);
-    if (res.count == 0) res.status = SampleStatus::invalid_period;
-    else if (res.count > capacity) res.status = SampleStatus::capacity_too_small;
+    if (res.count == 0) res.status = SampleStatus::InvalidPeriod;
+    else if (res.count > capacity) res.status = SampleStatus::CapacityTooSmall;
     return res;
   }
 
   template <typename Emit>
   SampleResult run(Scalar period, std::size_t capacity, Emit&& emit) const {
     const SampleResult res = plan_sampling(period, capacity);
-    if (res.status != SampleStatus::ok) return res;
+    if (res.status != SampleStatus::Ok) return res;
     const std::size_t n = res.count;
     const Scalar T = duration();
     Scalar rate[kAngles];

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/motion/time_scaling.hpp"
 
 namespace stackpick {
@@ -125,7 +126,6 @@ class TrapezoidalProfile {
   Scalar a_ = Scalar(0), v_ = Scalar(0), ta_ = Scalar(0), T_ = Scalar(0);
 };
 
-using TrapezoidalProfiled = TrapezoidalProfile<double>;  ///< double precision
-using TrapezoidalProfilef = TrapezoidalProfile<float>;   ///< single precision
+STACKPICK_SCALAR_ALIASES(TrapezoidalProfile);
 
 }  // namespace stackpick

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 
 namespace stackpick {
@@ -31,8 +32,7 @@ struct EnvelopeGeometry {
   Scalar stack_thickness() const { return Scalar(envelopes_per_stack) * thickness; }
 };
 
-using EnvelopeGeometryd = EnvelopeGeometry<double>;  ///< double precision
-using EnvelopeGeometryf = EnvelopeGeometry<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(EnvelopeGeometry);
 
 /**
  * @brief Checks every dimension: finite, positive, and a notch narrower than half an

@@ -45,10 +45,8 @@ struct GripperSizing {
   std::optional<Scalar> standard_bore;  ///< m, the smallest standard bore ≥ min_bore; empty above 100 mm
 };
 
-using GripperSizingParamsd = GripperSizingParams<double>;  ///< double precision
-using GripperSizingParamsf = GripperSizingParams<float>;   ///< single precision
-using GripperSizingd = GripperSizing<double>;              ///< double precision
-using GripperSizingf = GripperSizing<float>;               ///< single precision
+STACKPICK_DOUBLE_ALIAS(GripperSizingParams);
+STACKPICK_DOUBLE_ALIAS(GripperSizing);
 
 /**
  * @brief The standard cylinder bores, in millimetres: ISO 6432 (8–25 mm) followed by

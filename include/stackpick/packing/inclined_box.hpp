@@ -55,8 +55,7 @@ struct InclinedBox {
   Scalar fit_tolerance = Scalar(0.001);
 };
 
-using InclinedBoxd = InclinedBox<double>;  ///< double precision
-using InclinedBoxf = InclinedBox<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(InclinedBox);
 
 /**
  * @brief Checks the box: finite origin, positive sizes, |θ| < π/2, packing ratio in (0, 1].
@@ -152,8 +151,7 @@ struct PlaceParams {
   Scalar rim_clearance = Scalar(0.05);
 };
 
-using PlaceParamsd = PlaceParams<double>;  ///< double precision
-using PlaceParamsf = PlaceParams<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(PlaceParams);
 
 /// The two poses of steps 14–15 (tool point in W) and the Figure 5.3 arguments used.
 template <typename Scalar_>
@@ -166,8 +164,7 @@ struct PlacePoses {
   Scalar depth_pre_place = Scalar(0);  ///< m, Figure 5.3's b for the pre-place pose (negative: above the rim)
 };
 
-using PlacePosesd = PlacePoses<double>;  ///< double precision
-using PlacePosesf = PlacePoses<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(PlacePoses);
 
 /**
  * @brief Pre-place and place poses of the tool point for a given filled length.
@@ -269,7 +266,6 @@ class BoxFill {
   int stacks_ = 0;
 };
 
-using BoxFilld = BoxFill<double>;  ///< double precision
-using BoxFillf = BoxFill<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(BoxFill);
 
 }  // namespace stackpick

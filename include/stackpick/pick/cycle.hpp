@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/packing/envelope.hpp"
 #include "stackpick/packing/inclined_box.hpp"
@@ -184,16 +185,11 @@ struct CycleOutput {
   InterceptStatus intercept = InterceptStatus::Ok;  ///< the last intercept planning result
 };
 
-using CycleCommandd = CycleCommand<double>;        ///< double precision
-using CycleCommandf = CycleCommand<float>;         ///< single precision
-using PerceptionInputd = PerceptionInput<double>;  ///< double precision
-using PerceptionInputf = PerceptionInput<float>;   ///< single precision
-using RobotStated = RobotState<double>;            ///< double precision
-using RobotStatef = RobotState<float>;             ///< single precision
-using CycleInputd = CycleInput<double>;            ///< double precision
-using CycleInputf = CycleInput<float>;             ///< single precision
-using CycleOutputd = CycleOutput<double>;          ///< double precision
-using CycleOutputf = CycleOutput<float>;           ///< single precision
+STACKPICK_DOUBLE_ALIAS(CycleCommand);
+STACKPICK_DOUBLE_ALIAS(PerceptionInput);
+STACKPICK_DOUBLE_ALIAS(RobotState);
+STACKPICK_DOUBLE_ALIAS(CycleInput);
+STACKPICK_DOUBLE_ALIAS(CycleOutput);
 
 /// Cycle parameters: the sub-planners' parameters plus the cycle's own.
 template <typename Scalar_>
@@ -223,8 +219,7 @@ struct CycleParams {
   }
 };
 
-using CycleParamsd = CycleParams<double>;  ///< double precision
-using CycleParamsf = CycleParams<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(CycleParams);
 
 /**
  * @brief Algorithm 1 as a state machine. See the file comment for the protocol.
@@ -499,7 +494,6 @@ class PickCycle {
   int consecutive_failures_ = 0;
 };
 
-using PickCycled = PickCycle<double>;  ///< double precision
-using PickCyclef = PickCycle<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(PickCycle);
 
 }  // namespace stackpick

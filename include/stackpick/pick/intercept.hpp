@@ -161,12 +161,9 @@ struct InterceptPlan {
   LinearMove<Scalar> down_move;      ///< hover pose → touchdown, duration t_down (step 7)
 };
 
-using ReachModeld = ReachModel<double>;            ///< double precision
-using ReachModelf = ReachModel<float>;             ///< single precision
-using InterceptParamsd = InterceptParams<double>;  ///< double precision
-using InterceptParamsf = InterceptParams<float>;   ///< single precision
-using InterceptPland = InterceptPlan<double>;      ///< double precision
-using InterceptPlanf = InterceptPlan<float>;       ///< single precision
+STACKPICK_DOUBLE_ALIAS(ReachModel);
+STACKPICK_DOUBLE_ALIAS(InterceptParams);
+STACKPICK_DOUBLE_ALIAS(InterceptPlan);
 
 /**
  * @brief Plans steps 5–7 for one notch.

@@ -21,6 +21,7 @@
 #include <array>
 #include <cmath>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/packing/envelope.hpp"
 #include "stackpick/pick/types.hpp"
@@ -70,8 +71,7 @@ struct ServoPhaseParams {
   Scalar grasp_time = Scalar(2.0);
 };
 
-using ServoPhaseParamsd = ServoPhaseParams<double>;  ///< double precision
-using ServoPhaseParamsf = ServoPhaseParams<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(ServoPhaseParams);
 
 /**
  * @brief Checks the servo parameters.
@@ -109,8 +109,7 @@ struct ServoPlan {
   const TwistSegment<Scalar>& operator[](ServoPhase ph) const noexcept { return phases[static_cast<int>(ph)]; }
 };
 
-using ServoPland = ServoPlan<double>;  ///< double precision
-using ServoPlanf = ServoPlan<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(ServoPlan);
 
 /**
  * @brief Plans steps 9–13 from the touchdown pose.

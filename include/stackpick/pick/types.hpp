@@ -86,14 +86,10 @@ struct TwistSegment {
   }
 };
 
-using NotchObservationd = NotchObservation<double>;  ///< double precision
-using NotchObservationf = NotchObservation<float>;   ///< single precision
-using ConveyorEstimated = ConveyorEstimate<double>;  ///< double precision
-using ConveyorEstimatef = ConveyorEstimate<float>;   ///< single precision
-using LinearMoved = LinearMove<double>;              ///< double precision
-using LinearMovef = LinearMove<float>;               ///< single precision
-using TwistSegmentd = TwistSegment<double>;          ///< double precision
-using TwistSegmentf = TwistSegment<float>;           ///< single precision
+STACKPICK_DOUBLE_ALIAS(NotchObservation);
+STACKPICK_DOUBLE_ALIAS(ConveyorEstimate);
+STACKPICK_DOUBLE_ALIAS(LinearMove);
+STACKPICK_DOUBLE_ALIAS(TwistSegment);
 
 /**
  * @brief The axes of servo frame A in W (thesis chapter 5, step 8): A_y along the

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <vector>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/packing/inclined_box.hpp"
 #include "stackpick/pick/types.hpp"
@@ -68,8 +69,7 @@ struct ZigzagParams {
   }
 };
 
-using ZigzagParamsd = ZigzagParams<double>;  ///< double precision
-using ZigzagParamsf = ZigzagParams<float>;   ///< single precision
+STACKPICK_DOUBLE_ALIAS(ZigzagParams);
 
 /// @throws InvalidArgument naming the field ("zigzag.x_speed", ...) unless all are finite
 /// and > 0, and "zigzag.amplitude" when it makes more than 10⁶ legs over the retract.

@@ -31,56 +31,56 @@ namespace stackpick {
 
 /// @brief How the DLS damping λ is chosen each cycle.
 enum class DampingMode {
-  fixed,           ///< constant λ = ServoParams::lambda (the thesis's formula, ch. 5 step 3)
-  sigma_min,       ///< Chiaverini: λ² = (1 − (σ_min/ε)²)·λ_max² below ε, else 0 (KDL wdls's law)
-  manipulability,  ///< Nakamura–Hanafusa: λ = λ_max·(1 − w/w₀)² below w₀, else 0
+  Fixed,           ///< constant λ = ServoParams::lambda (the thesis's formula, ch. 5 step 3)
+  SigmaMin,       ///< Chiaverini: λ² = (1 − (σ_min/ε)²)·λ_max² below ε, else 0 (KDL wdls's law)
+  Manipulability,  ///< Nakamura–Hanafusa: λ = λ_max·(1 − w/w₀)² below w₀, else 0
 };
 
 /**
  * @brief What the commanded twist means (both are offered; they agree when ω = 0).
  *
- * - tool_point: the tool's velocity with the TCP as reference point, components in
+ * - ToolPoint: the tool's velocity with the TCP as reference point, components in
  *   frame X's axes (moveit_servo's meaning; geometry's rotate_twist()). "Move the TCP at
  *   0.019 m/s along A_y" is exactly this.
- * - frame_origin: a twist of the tool referenced at X's origin, moved to the base with
+ * - FrameOrigin: a twist of the tool referenced at X's origin, moved to the base with
  *   the full adjoint V_base = Ad(base_T_X)·V_X (the thesis's step 1); the servo then
  *   takes the TCP point's velocity v + ω × p_tcp, since the Jacobian relates q̇ to it.
  *   An angular velocity then swings the TCP about X's origin.
  */
-enum class TwistReference { tool_point, frame_origin };
+enum class TwistReference { ToolPoint, FrameOrigin };
 
 /// @brief What happens to motion toward a joint limit inside its margin.
 enum class JointMarginPolicy {
-  /// Stop every joint (status halted_at_joint_limit). The TCP stops: no Cartesian
+  /// Stop every joint (status HaltedAtJointLimit). The TCP stops: no Cartesian
   /// direction error is ever made, at the price of not moving at all.
-  halt,
+  Halt,
   /// Lock the offending joints and re-solve the DLS with the others: the TCP keeps moving
   /// with the least-squares closest velocity the free joints can make, so its direction
   /// changes (it loses the component only the locked joints could produce).
-  lock_joint,
+  LockJoint,
 };
 
 /// @brief Outcome of one servo step, most severe first in this order of precedence:
-/// rejected_input > halted_at_joint_limit > halted_at_singularity >
-/// decelerating_for_singularity > velocity_limited > ok.
+/// RejectedInput > HaltedAtJointLimit > HaltedAtSingularity >
+/// DeceleratingForSingularity > VelocityLimited > Ok.
 enum class ServoStatus {
-  ok,                            ///< the command was followed as solved
-  velocity_limited,              ///< uniformly scaled down to respect joint speed limits
-  decelerating_for_singularity,  ///< scaled down (0 < scale < 1) near a singularity
-  halted_at_singularity,         ///< zero command: approaching past the hard-stop condition number
-  halted_at_joint_limit,         ///< zero command: a joint would move toward its limit inside the margin
-  rejected_input,                ///< NaN/Inf in q, twist or pose, or dt ≤ 0: zero command
+  Ok,                            ///< the command was followed as solved
+  VelocityLimited,              ///< uniformly scaled down to respect joint speed limits
+  DeceleratingForSingularity,  ///< scaled down (0 < scale < 1) near a singularity
+  HaltedAtSingularity,         ///< zero command: approaching past the hard-stop condition number
+  HaltedAtJointLimit,         ///< zero command: a joint would move toward its limit inside the margin
+  RejectedInput,                ///< NaN/Inf in q, twist or pose, or dt ≤ 0: zero command
 };
 
 /// @brief A short name for a status ("ok", "decelerating_for_singularity", ...).
 inline const char* to_string(ServoStatus s) noexcept {
   switch (s) {
-    case ServoStatus::ok: return "ok";
-    case ServoStatus::velocity_limited: return "velocity_limited";
-    case ServoStatus::decelerating_for_singularity: return "decelerating_for_singularity";
-    case ServoStatus::halted_at_singularity: return "halted_at_singularity";
-    case ServoStatus::halted_at_joint_limit: return "halted_at_joint_limit";
-    case ServoStatus::rejected_input: return "rejected_input";
+    case ServoStatus::Ok: return "ok";
+    case ServoStatus::VelocityLimited: return "velocity_limited";
+    case ServoStatus::DeceleratingForSingularity: return "decelerating_for_singularity";
+    case ServoStatus::HaltedAtSingularity: return "halted_at_singularity";
+    case ServoStatus::HaltedAtJointLimit: return "halted_at_joint_limit";
+    case ServoStatus::RejectedInput: return "rejected_input";
   }
   return "unknown";
 }
@@ -97,8 +97,8 @@ inline const char* to_string(ServoStatus s) noexcept {
 template <typename Scalar_ = double>
 struct ServoParams {
   using Scalar = Scalar_;  ///< float or double
-  DampingMode damping = DampingMode::sigma_min;  ///< damping law
-  /// Fixed λ (m) for DampingMode::fixed (> 0). 0.02 m costs 1 % of the command at σ = 0.2.
+  DampingMode damping = DampingMode::SigmaMin;  ///< damping law
+  /// Fixed λ (m) for DampingMode::Fixed (> 0). 0.02 m costs 1 % of the command at σ = 0.2.
   Scalar lambda = Scalar(0.02);
   /// λ_max (m) of the adaptive laws (> 0): damping at σ_min = 0 (or w = 0). With ε it
   /// bounds the gain along the weakest direction, σ/(σ² + λ²) ≤ max(1/ε, 1/(2λ_max)) =
@@ -133,14 +133,13 @@ struct ServoParams {
   Scalar direction_deadband = std::is_same<Scalar_, float>::value ? Scalar(1e-5) : Scalar(1e-9);
   /// Margin (rad, ≥ 0) inside each joint's position limits (moveit_servo joint_limit_margin: 0.1).
   Scalar joint_margin = Scalar(0.1);
-  JointMarginPolicy margin_policy = JointMarginPolicy::halt;   ///< see JointMarginPolicy
-  TwistReference twist_reference = TwistReference::tool_point;  ///< see TwistReference
+  JointMarginPolicy margin_policy = JointMarginPolicy::Halt;   ///< see JointMarginPolicy
+  TwistReference twist_reference = TwistReference::ToolPoint;  ///< see TwistReference
   /// Compute the exact σ_min and κ every cycle (one 6×6 eigenvalue solve) even far from
   /// singularities, for logging. Off: far from singularities only bounds are reported.
   bool exact_measure = false;
 };
-using ServoParamsd = ServoParams<double>;  ///< double-precision parameters
-using ServoParamsf = ServoParams<float>;   ///< single-precision parameters
+STACKPICK_SCALAR_ALIASES(ServoParams);
 
 /// @brief The plain result of one servo step.
 template <int N, typename Scalar_ = double>
@@ -151,7 +150,7 @@ struct ServoResult {
   /// q + q̇·dt (rad): the position command for position-controlled drives. On
   /// rejected_input: the last accepted q (zero before the first accepted step).
   JointVector next_position = JointVector::Zero();
-  ServoStatus status = ServoStatus::rejected_input;  ///< see ServoStatus
+  ServoStatus status = ServoStatus::RejectedInput;  ///< see ServoStatus
   bool velocity_limited = false;  ///< the joint speed limits scaled the command (any status)
   std::uint64_t locked_joints = 0;  ///< bit i set: joint i was stopped at its margin (lock_joint policy)
   /// σ_min of W·J (m). Exact when measure_exact; otherwise a certified lower bound.
@@ -210,8 +209,8 @@ class Servo {
     const Params& p = params;
     auto positive = [](Scalar x) { return std::isfinite(x) && x > Scalar(0); };
     STACKPICK_CHECK(std::isfinite(p.lambda) && p.lambda >= Scalar(0), "params.lambda", "must be finite and >= 0");
-    STACKPICK_CHECK(p.damping != DampingMode::fixed || p.lambda > Scalar(0), "params.lambda",
-                    "must be > 0 with DampingMode::fixed (lambda = 0 is the undamped inverse)");
+    STACKPICK_CHECK(p.damping != DampingMode::Fixed || p.lambda > Scalar(0), "params.lambda",
+                    "must be > 0 with DampingMode::Fixed (lambda = 0 is the undamped inverse)");
     STACKPICK_CHECK(positive(p.lambda_max), "params.lambda_max", "must be finite and > 0");
     STACKPICK_CHECK(positive(p.sigma_epsilon), "params.sigma_epsilon", "must be finite and > 0");
     STACKPICK_CHECK(positive(p.manipulability_threshold), "params.manipulability_threshold", "must be finite and > 0");
@@ -264,7 +263,7 @@ class Servo {
     const Matrix3<Scalar> R = base_T_X.linear();
     const Vector3<Scalar> w = R * twist_X.angular();
     Vector3<Scalar> v = R * twist_X.linear();
-    if (params_.twist_reference == TwistReference::frame_origin)
+    if (params_.twist_reference == TwistReference::FrameOrigin)
       v += w.cross(Vector3<Scalar>(r.base_T_tool.translation() - base_T_X.translation()));
     r.tcp_twist << v, w;
 
@@ -277,16 +276,16 @@ class Servo {
     // tentative damping (λ for the fixed law, 0 for the adaptive ones); the factor gives
     // a free certificate for the measure and is reused for the solve when the damping
     // stays at its tentative value, which is every cycle away from singularities.
-    const Scalar lambda0_sq = params_.damping == DampingMode::fixed ? params_.lambda * params_.lambda : Scalar(0);
+    const Scalar lambda0_sq = params_.damping == DampingMode::Fixed ? params_.lambda * params_.lambda : Scalar(0);
     Gram A = G;
     A.diagonal().array() += lambda0_sq;
     detail::FixedCholesky<Scalar, K> factor;
     const bool factored = factor.compute(A);
     measure(G, factored ? &factor : nullptr, lambda0_sq, r);
     Scalar lambda_sq = lambda0_sq;
-    if (params_.damping == DampingMode::sigma_min) {
+    if (params_.damping == DampingMode::SigmaMin) {
       lambda_sq = chiaverini_damping_sq(r.sigma_min, params_.sigma_epsilon, params_.lambda_max);
-    } else if (params_.damping == DampingMode::manipulability) {
+    } else if (params_.damping == DampingMode::Manipulability) {
       const Scalar wm = factored ? factor.sqrt_determinant() : Scalar(0);
       lambda_sq = manipulability_damping_sq(wm, params_.manipulability_threshold, params_.lambda_max);
     }
@@ -316,7 +315,7 @@ class Servo {
     std::uint64_t offending = margin_violations(q, cmd, dt);
     bool joint_halt = false;
     if (offending != 0) {
-      if (params_.margin_policy == JointMarginPolicy::halt) {
+      if (params_.margin_policy == JointMarginPolicy::Halt) {
         cmd.setZero();
         joint_halt = true;
       } else {
@@ -343,15 +342,15 @@ class Servo {
     r.next_position = q + cmd * dt;
     last_q_ = q;
     if (joint_halt)
-      r.status = ServoStatus::halted_at_joint_limit;
+      r.status = ServoStatus::HaltedAtJointLimit;
     else if (s <= Scalar(0))
-      r.status = ServoStatus::halted_at_singularity;
+      r.status = ServoStatus::HaltedAtSingularity;
     else if (s < Scalar(1))
-      r.status = ServoStatus::decelerating_for_singularity;
+      r.status = ServoStatus::DeceleratingForSingularity;
     else if (r.velocity_limited)
-      r.status = ServoStatus::velocity_limited;
+      r.status = ServoStatus::VelocityLimited;
     else
-      r.status = ServoStatus::ok;
+      r.status = ServoStatus::Ok;
     return r;
   }
 
@@ -393,7 +392,7 @@ class Servo {
  private:
   void reject(Result& r) const noexcept {
     r = Result();
-    r.status = ServoStatus::rejected_input;
+    r.status = ServoStatus::RejectedInput;
     r.next_position = last_q_;
   }
 
@@ -407,7 +406,7 @@ class Servo {
                Result& r) const noexcept {
     const Scalar u = std::min(G.trace(), G.cwiseAbs().rowwise().sum().maxCoeff());  // ≥ λ_max(G)
     Scalar t = Scalar(0);
-    if (params_.damping == DampingMode::sigma_min) t = params_.sigma_epsilon * params_.sigma_epsilon;
+    if (params_.damping == DampingMode::SigmaMin) t = params_.sigma_epsilon * params_.sigma_epsilon;
     if (params_.singularity_scaling) {
       const Scalar lo = params_.lower_singularity_threshold;
       t = std::max(t, u / (lo * lo));
@@ -476,7 +475,7 @@ class Servo {
   bool solve(const Jacobian& Jw, const Gram& G, const Vector6<Scalar>& Vw, Scalar lambda_sq, std::uint64_t locked,
              JointVector& qdot) const noexcept {
     if (solve_once(Jw, G, Vw, lambda_sq, locked, qdot)) return true;
-    const Scalar full = params_.damping == DampingMode::fixed ? params_.lambda * params_.lambda
+    const Scalar full = params_.damping == DampingMode::Fixed ? params_.lambda * params_.lambda
                                                                : params_.lambda_max * params_.lambda_max;
     return lambda_sq < full && solve_once(Jw, G, Vw, full, locked, qdot);
   }

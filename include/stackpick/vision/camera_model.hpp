@@ -95,8 +95,7 @@ struct CameraIntrinsics {
   std::array<Scalar, 5> coeffs{};
 };
 
-using CameraIntrinsicsd = CameraIntrinsics<double>;  ///< double-precision intrinsics
-using CameraIntrinsicsf = CameraIntrinsics<float>;   ///< single-precision intrinsics
+STACKPICK_SCALAR_ALIASES(CameraIntrinsics);
 
 /// @brief The same intrinsics in another scalar type (e.g. a double camera file → float model).
 template <typename To, typename From>
@@ -366,7 +365,6 @@ class CameraModel {
   CameraIntrinsics<Scalar> k_;
 };
 
-using CameraModeld = CameraModel<double>;  ///< double-precision camera model
-using CameraModelf = CameraModel<float>;   ///< single-precision camera model
+STACKPICK_SCALAR_ALIASES(CameraModel);
 
 }  // namespace stackpick

@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/geometry/pose.hpp"
 #include "stackpick/vision/camera_file.hpp"
@@ -69,7 +70,7 @@ enum class DeprojectionStatus {
   RayParallel,     ///< the viewing ray does not meet the fitted plane in front of the camera
 };
 
-/// Parameters of a Deprojector. Defaults: the reference cell (thesis 4.3; issue #6).
+/// Parameters of a Deprojector. Defaults: the reference cell (thesis 4.3).
 template <typename Scalar_ = double>
 struct DeprojectionParams {
   using Scalar = Scalar_;
@@ -83,8 +84,7 @@ struct DeprojectionParams {
   StereoNoiseModel<Scalar> noise{};                  ///< depth noise for the reported σ
 };
 
-using DeprojectionParamsd = DeprojectionParams<double>;  ///< double-precision parameters
-using DeprojectionParamsf = DeprojectionParams<float>;   ///< single-precision parameters
+STACKPICK_DOUBLE_ALIAS(DeprojectionParams);
 
 /// A deprojected pixel with its uncertainty.
 template <typename Scalar_ = double>
@@ -99,8 +99,7 @@ struct DeprojectedPoint {
   int support = 0;                                   ///< depth pixels that determined the depth
 };
 
-using DeprojectedPointd = DeprojectedPoint<double>;  ///< double-precision result
-using DeprojectedPointf = DeprojectedPoint<float>;   ///< single-precision result
+STACKPICK_DOUBLE_ALIAS(DeprojectedPoint);
 
 /**
  * @brief Checks a depth image at a configuration-time boundary (the first frame, a file).
@@ -388,7 +387,6 @@ class Deprojector {
   std::vector<Vector3Type> plane_pts_;   // PlaneFit scratch
 };
 
-using Deprojectord = Deprojector<double>;  ///< double-precision deprojector
-using Deprojectorf = Deprojector<float>;   ///< single-precision deprojector
+STACKPICK_DOUBLE_ALIAS(Deprojector);
 
 }  // namespace stackpick

@@ -17,6 +17,7 @@
 
 #include <cmath>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/geometry/types.hpp"
 
@@ -24,7 +25,7 @@ namespace stackpick {
 
 /**
  * @brief Error model of an active-stereo depth camera. Defaults: a RealSense D455 at the
- * reference cell's 640 px focal length (issue #6; thesis section 4.2 on sensor noise).
+ * reference cell's 640 px focal length (thesis section 4.2 on sensor noise).
  */
 template <typename Scalar_ = double>
 struct StereoNoiseModel {
@@ -35,8 +36,7 @@ struct StereoNoiseModel {
   Scalar pixel_sigma = Scalar(0);   ///< RMS error of the pixel position (u and v), pixels; 0 = exact pixel
 };
 
-using StereoNoiseModeld = StereoNoiseModel<double>;  ///< double-precision noise model
-using StereoNoiseModelf = StereoNoiseModel<float>;   ///< single-precision noise model
+STACKPICK_DOUBLE_ALIAS(StereoNoiseModel);
 
 /// @brief Checks a noise model once, at configuration time.
 /// @throws InvalidArgument naming the field ("noise.baseline", ...) for non-positive or non-finite values.

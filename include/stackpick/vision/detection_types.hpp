@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/types.hpp"
 
 namespace stackpick {
@@ -137,12 +138,9 @@ struct NotchDetection {
   }
 };
 
-using NotchDetectiond = NotchDetection<double>;  ///< double-precision frame result
-using NotchDetectionf = NotchDetection<float>;   ///< single-precision frame result
-using Notchd = Notch<double>;                    ///< double-precision notch
-using Notchf = Notch<float>;                     ///< single-precision notch
-using StackDimensionsd = StackDimensions<double>;  ///< double-precision dimensions
-using StackDimensionsf = StackDimensions<float>;   ///< single-precision dimensions
+STACKPICK_DOUBLE_ALIAS(NotchDetection);
+STACKPICK_DOUBLE_ALIAS(Notch);
+STACKPICK_DOUBLE_ALIAS(StackDimensions);
 
 /// Reserves room for @p max_notches notches and stacks, so detection never grows them.
 template <typename Scalar>

@@ -55,6 +55,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/vision/depth_uncertainty.hpp"
 #include "stackpick/vision/detection_types.hpp"
 #include "stackpick/vision/notch_detect_common.hpp"
@@ -1035,7 +1036,6 @@ class HardwareNotchDetector {
   std::array<float, 256> lut_{};
 };
 
-using HardwareNotchDetectord = HardwareNotchDetector<double>;  ///< double-precision detector
-using HardwareNotchDetectorf = HardwareNotchDetector<float>;   ///< single-precision detector
+STACKPICK_DOUBLE_ALIAS(HardwareNotchDetector);
 
 }  // namespace stackpick

@@ -29,6 +29,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/vision/detection_types.hpp"
 #include "stackpick/vision/notch_detect_common.hpp"
 #include "stackpick/vision/stack_dimensions.hpp"
@@ -223,7 +224,6 @@ class EdgeNotchDetector {
   std::vector<Line> lines_;
 };
 
-using EdgeNotchDetectord = EdgeNotchDetector<double>;  ///< double-precision detector
-using EdgeNotchDetectorf = EdgeNotchDetector<float>;   ///< single-precision detector
+STACKPICK_DOUBLE_ALIAS(EdgeNotchDetector);
 
 }  // namespace stackpick

@@ -19,6 +19,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/geometry/types.hpp"
 
@@ -35,8 +36,7 @@ struct Plane {
   Scalar distance(const Vector3<Scalar>& p) const noexcept { return normal.dot(p) - offset; }
 };
 
-using Planed = Plane<double>;  ///< double-precision plane
-using Planef = Plane<float>;   ///< single-precision plane
+STACKPICK_DOUBLE_ALIAS(Plane);
 
 /// Parameters of fit_plane(). Defaults suit a stack top seen from ≈ 1 m by a D455.
 template <typename Scalar_ = double>
@@ -50,8 +50,7 @@ struct PlaneFitParams {
   std::uint32_t seed = 0x5eed6u;            ///< RANSAC sampler seed (fits are reproducible)
 };
 
-using PlaneFitParamsd = PlaneFitParams<double>;  ///< double-precision parameters
-using PlaneFitParamsf = PlaneFitParams<float>;   ///< single-precision parameters
+STACKPICK_DOUBLE_ALIAS(PlaneFitParams);
 
 /// Outcome of a plane fit.
 enum class PlaneFitStatus {

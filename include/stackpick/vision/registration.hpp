@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/geometry/pose.hpp"
 #include "stackpick/vision/camera_file.hpp"
@@ -67,8 +68,7 @@ struct RegistrationParams {
   Scalar surface_tolerance = Scalar(0.01);
 };
 
-using RegistrationParamsd = RegistrationParams<double>;  ///< double-precision parameters
-using RegistrationParamsf = RegistrationParams<float>;   ///< single-precision parameters
+STACKPICK_DOUBLE_ALIAS(RegistrationParams);
 
 /// Outcome of a per-frame align() call.
 enum class RegistrationStatus {
@@ -306,7 +306,6 @@ class Registration {
   cv::Mat output_;
 };
 
-using Registrationd = Registration<double>;  ///< double-precision registration
-using Registrationf = Registration<float>;   ///< single-precision registration
+STACKPICK_DOUBLE_ALIAS(Registration);
 
 }  // namespace stackpick

@@ -1,7 +1,8 @@
-// Uses the installed vision umbrella header together with OpenCV.
+// Uses the installed vision and sim umbrella headers together with OpenCV.
 #include <cstdio>
 
 #include <opencv2/core.hpp>
+#include <stackpick/sim.hpp>
 #include <stackpick/vision.hpp>
 
 int main() {

@@ -6,7 +6,8 @@
 #include <limits>
 
 #include <stackpick/kinematics/ur.hpp>
-#include <stackpick/pick/transfer.hpp>
+#include <stackpick/planning/blended_transfer.hpp>
+#include <stackpick/planning/transfer.hpp>
 
 #include "catch.hpp"
 

@@ -1,0 +1,325 @@
+/**
+ * @file
+ * @brief Transfer moves of the cell (to P_start, to the hover pose, belt ↔ box, into and
+ * out of the box) as sampled joint trajectories for a UR arm, with joint limits respected
+ * along the whole path.
+ *
+ * The thesis (chapter 5) moves the tool along straight lines (linear interpolation +
+ * slerp) solved by IK per waypoint, timed by the Pilz planner within the joint limits.
+ * On the reference cell a straight belt ↔ box line passes through the column around the
+ * base axis, where the UR's shoulder is singular (the wrist centre would come within d4
+ * of the axis: no IK), and some lines need a wrist flip on the way. The thesis does not
+ * say how it handled either; a MoveIt LIN request would simply fail. What plan_transfer()
+ * does:
+ *
+ * 1. **Via point.** A line whose closest approach to the base axis (in the xy plane) is
+ *    below `via_radius` and whose ends are more than `via_min_azimuth` apart in azimuth
+ *    is replaced by two rest-to-rest lines through a via point at the middle azimuth,
+ *    radius max(via_min_radius, mean end radius), height max(end heights), orientation
+ *    the slerp midpoint (via_point()).
+ * 2. **Cartesian line(s).** Each line is timed by a trapezoid on the path parameter and
+ *    sampled at `sample_period` through UrInverseKinematics::nearest(), each sample seeded
+ *    with the previous one (no 2π flips, no branch switches away from singularities).
+ *    TransferTiming::Duration: the commanded duration (split over the legs by length), at
+ *    least the Cartesian limits' minimum, stretched until every joint speed and
+ *    acceleration is within its limit. TransferTiming::JointLimits: the fastest trapezoid whose peak joint speeds and
+ *    accelerations (finite differences of the samples) are within the limits.
+ * 3. **Joint-space fallback** (a UR movej: one synchronised trapezoid in joint space to
+ *    the IK solution nearest the start joints, or the fastest one with
+ *    `fastest_solution`; every joint reaches the goal together, the leading joint at its
+ *    speed or acceleration limit), taken when a line
+ *    - has a sample with no IK solution within the joint limits (outside the workspace,
+ *      through the base column, or a joint that would have to leave its ±2π range),
+ *    - jumps by more than `max_joint_step` between two samples (a wrist or shoulder branch
+ *      switch: the line passes a singularity), or
+ *    - would need more than `max_speed_ratio` times the joint speed limits (so close to a
+ *      singularity that stretching the line is not worth it).
+ *    With `joint_space_first` the move is planned joint-space directly (free space at the
+ *    joint limits: a movej is faster than a line between the same poses). With
+ *    `allow_joint_fallback` false the plan is status NotALine instead (a move that must
+ *    stay straight).
+ *
+ * 4. **Blended sequences** (plan_blended_transfer(), planning/blended_transfer.hpp): consecutive transfers, each planned by
+ *    rules 1–3 from the previous one's end, are overlapped at their waypoints by
+ *    blend_moves() (motion/blended_move.hpp) so the arm does not stop there: outside the
+ *    sphere of `blend_radius` around a waypoint each move's path is unchanged (a line stays
+ *    the same line), inside it the tool stays within the sphere, and the joint speed and
+ *    acceleration limits hold on every 500 Hz sample.
+ *
+ * Joint *position* limits hold along every result: IK only returns solutions within the
+ * limits and the joint-space segment between two such points stays in the (box-shaped)
+ * limits. Joint speed and acceleration limits hold on every sample (both ratios ≤ 1 in the plan).
+ * Planning allocates (the samples); call it at planning time, not in the servo loop.
+ */
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include "stackpick/core/error.hpp"
+#include "stackpick/core/scalar.hpp"
+#include "stackpick/geometry/types.hpp"
+#include "stackpick/kinematics/ur_ik.hpp"
+#include "stackpick/motion/linear_segment.hpp"
+#include "stackpick/motion/timed_segment.hpp"
+#include "stackpick/motion/trapezoidal_profile.hpp"
+#include "stackpick/planning/joint_sampling.hpp"
+#include "stackpick/planning/transfer_types.hpp"
+
+namespace stackpick {
+
+/**
+ * @brief A joint-space move (UR movej) from @p q_start to the IK solution of @p goal
+ * nearest it (or the fastest to reach, TransferParams::fastest_solution): one trapezoid on the joint-space segment, at the joint limits (the leading
+ * joint at its speed or acceleration limit) or stretched to @p duration.
+ * @param[in] ik       the arm's closed-form IK (its chain gives the limits and the tool)
+ * @param[in] q_start  rad, joints at the start (within the limits)
+ * @param[in] goal     base_T_tool at the end
+ * @param[in] duration s, Duration timing: at least this long (the limits may need longer)
+ * @param[in] timing   Duration or JointLimits
+ * @param[in] p        parameters (sample_period, joint_acceleration)
+ * @return the plan (kind JointSpace, reason Preferred), status Unreachable when the goal
+ *   has no solution within the limits, InvalidInput for non-finite input.
+ * @throws InvalidArgument naming the invalid field of @p p.
+ */
+template <typename Scalar>
+TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
+                                     const Eigen::Matrix<Scalar, 6, 1>& q_start, const Pose<Scalar>& goal,
+                                     Scalar duration, TransferTiming timing, const TransferParams<Scalar>& p = {}) {
+  using J = detail::transfer::Joints<Scalar>;
+  validate(p);
+  TransferPlan<Scalar> plan;
+  plan.kind = TransferKind::JointSpace;
+  plan.reason = TransferReason::Preferred;
+  plan.legs = 1;
+  if (!detail::all_finite(q_start) || !detail::all_finite(goal.matrix()) || !std::isfinite(duration) ||
+      duration < Scalar(0) || duration > detail::transfer::max_samples<Scalar>() * p.sample_period ||
+      !detail::transfer::rigid(goal))
+    return plan;
+  const J& vmax = ik.chain().limits().max_velocity;
+  // The goal solution: the nearest (Euclidean) one, or with fastest_solution the one the
+  // synchronised trapezoid reaches first (the slowest joint decides a movej's time, not
+  // the joint-space distance).
+  std::optional<J> qe = ik.nearest(goal, q_start);
+  if (!qe) {
+    plan.status = TransferStatus::Unreachable;
+    return plan;
+  }
+  auto movej_time = [&](const J& d) {
+    const J g = d.cwiseAbs().cwiseMax(J::Constant(Scalar(1e-12)));
+    return TrapezoidalProfile<Scalar>((vmax.array() / g.array()).minCoeff(), (p.joint_acceleration / g.array()).minCoeff())
+        .duration();
+  };
+  if (p.fastest_solution) {
+    const auto all = ik.solve_near(goal, q_start, q_start(5));
+    Scalar best = movej_time(*qe - q_start);
+    for (const J& c : all)
+      if (const Scalar tc = movej_time(c - q_start); tc < best) best = tc, qe = c;
+  }
+  const J dq = *qe - q_start;
+  const Scalar dt = p.sample_period;
+  plan.status = TransferStatus::Ok;
+  if (dq.cwiseAbs().maxCoeff() <= Scalar(1e-12)) {  // already there: hold for the duration (if any)
+    const Scalar T = timing == TransferTiming::Duration ? duration : Scalar(0);
+    const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
+    for (int k = 1; k <= n; ++k) {
+      plan.time.push_back(k == n ? T : Scalar(k) * dt);
+      plan.q.push_back(*qe);
+    }
+    plan.duration = T;
+    return plan;
+  }
+  // Normalised limits of s ∈ [0, 1]: joint i moves dq_i·s, so ṡ ≤ vmax_i/|dq_i|, s̈ ≤ a/|dq_i|.
+  const J g = dq.cwiseAbs().cwiseMax(J::Constant(Scalar(1e-12)));
+  const Scalar vs = (vmax.array() / g.array()).minCoeff();
+  const Scalar as = (p.joint_acceleration / g.array()).minCoeff();
+  TrapezoidalProfile<Scalar> prof(vs, as);
+  if (timing == TransferTiming::Duration && prof.duration() < duration) prof = TrapezoidalProfile<Scalar>(vs, as, duration);
+  const Scalar T = prof.duration();
+  const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
+  plan.time.reserve(static_cast<std::size_t>(n));
+  plan.q.reserve(static_cast<std::size_t>(n));
+  for (int k = 1; k <= n; ++k) {
+    const Scalar t = k == n ? T : Scalar(k) * dt;
+    plan.time.push_back(t);
+    plan.q.push_back(k == n ? *qe : J(q_start + dq * prof.evaluate(t).s));
+  }
+  plan.duration = T;
+  detail::transfer::ratios(q_start, plan.q, plan.time, vmax, p.joint_acceleration, dt, plan.max_speed_ratio,
+                           plan.max_acceleration_ratio);
+  return plan;
+}
+
+/**
+ * @brief Plans a transfer of the tool from the pose at @p q_start to @p goal (rules 1–3 of
+ * the file comment).
+ * @param[in] ik       the arm's closed-form IK (its chain gives the limits and the tool)
+ * @param[in] q_start  rad, joints at the start (within the limits); the line starts at
+ *                     FK(q_start), so the path is continuous whatever pose the caller
+ *                     believes the tool is at
+ * @param[in] goal     base_T_tool at the end (rigid)
+ * @param[in] duration s, the commanded duration (Duration timing; ignored by JointLimits)
+ * @param[in] timing   Duration or JointLimits
+ * @param[in] p        parameters
+ * @return the plan; status Unreachable when the goal has no IK solution within the
+ *   limits, NotALine when the line cannot be followed and allow_joint_fallback is false,
+ *   InvalidInput for non-finite input. Never NaN.
+ * @throws InvalidArgument naming the invalid field of @p p.
+ */
+template <typename Scalar>
+TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik, const Eigen::Matrix<Scalar, 6, 1>& q_start,
+                                   const Pose<Scalar>& goal, Scalar duration, TransferTiming timing,
+                                   const TransferParams<Scalar>& p = {}) {
+  using J = detail::transfer::Joints<Scalar>;
+  validate(p);
+  TransferPlan<Scalar> plan;
+  if (!detail::all_finite(q_start) || !detail::all_finite(goal.matrix()) || !std::isfinite(duration) ||
+      duration < Scalar(0) || duration > detail::transfer::max_samples<Scalar>() * p.sample_period ||
+      !detail::transfer::rigid(goal))
+    return plan;
+  if (!ik.nearest(goal, q_start)) {
+    plan.status = TransferStatus::Unreachable;
+    return plan;
+  }
+  if (p.joint_space_first) return plan_joint_move(ik, q_start, goal, duration, timing, p);
+
+  const Pose<Scalar> start = ik.chain().forward(q_start);
+  const Scalar dist = (goal.translation() - start.translation()).norm();
+  const Scalar turn = Quaternion<Scalar>(start.linear()).angularDistance(Quaternion<Scalar>(goal.linear()));
+  if (dist <= Scalar(1e-9) && turn <= Scalar(1e-9)) {  // a dwell: nothing for a line to time
+    TransferPlan<Scalar> hold = plan_joint_move(ik, q_start, goal, duration, timing, p);
+    hold.kind = TransferKind::Line;
+    hold.reason = TransferReason::None;
+    return hold;
+  }
+
+  std::vector<LinearSegment<Scalar>> legs;
+  const auto via = via_point(start, goal, p);
+  if (via) {
+    legs.emplace_back(start, *via);
+    legs.emplace_back(*via, goal);
+  } else {
+    legs.emplace_back(start, goal);
+  }
+  Scalar total = Scalar(0);
+  for (const auto& l : legs) total += std::max(l.translation_length(), Scalar(1e-6));
+
+  using Timed = TimedSegment<LinearSegment<Scalar>, TrapezoidalProfile<Scalar>>;
+  const J& vmax = ik.chain().limits().max_velocity;
+  const Scalar dt = p.sample_period;
+  std::vector<J> qs;
+  std::vector<Scalar> ts;
+  J q = q_start;
+  Scalar t0 = Scalar(0);
+  TransferReason why = TransferReason::None;
+  bool line_ok = true;
+  for (const auto& l : legs) {
+    Scalar vr = Scalar(0), ar = Scalar(0);
+    bool done = false;
+    if (timing == TransferTiming::JointLimits) {
+      // |dq_i/ds| along the line from probe samples bounds ṡ and s̈ for every joint; the
+      // samples' finite differences then catch the curvature term q''ṡ².
+      J g = J::Constant(Scalar(1e-9)), qp = q;
+      const Scalar m = Scalar(p.probe_samples);
+      for (int k = 1; k <= p.probe_samples && line_ok; ++k) {
+        const auto s = ik.nearest(l.pose(Scalar(k) / m), qp);
+        if (!s) {
+          why = TransferReason::NoSolution;
+          line_ok = false;
+        } else {
+          g = g.cwiseMax((*s - qp).cwiseAbs() * m);
+          qp = *s;
+        }
+      }
+      Scalar vs = (vmax.array() / g.array()).minCoeff();
+      Scalar as = (p.joint_acceleration / g.array()).minCoeff();
+      for (int iter = 0; iter < 12 && line_ok && !done; ++iter) {
+        const Timed seg(l, TrapezoidalProfile<Scalar>(vs, as));
+        if (!detail::transfer::sample_line(ik, seg, q, dt, p, qs, ts, why)) {
+          line_ok = false;
+          break;
+        }
+        detail::transfer::ratios(q, qs, ts, vmax, p.joint_acceleration, dt, vr, ar);
+        if (vr <= Scalar(1) && ar <= Scalar(1)) {
+          done = true;
+        } else if (vr > p.max_speed_ratio) {
+          why = TransferReason::NearSingular;
+          line_ok = false;
+        } else {
+          if (vr > Scalar(1)) vs /= vr * Scalar(1.01);
+          if (ar > Scalar(1)) as /= ar * Scalar(1.01);
+        }
+      }
+    } else {
+      const Scalar len = std::max(l.translation_length(), Scalar(1e-6));
+      Scalar T = duration * len / total;
+      if (l.translation_length() > Scalar(0) || l.rotation_angle() > Scalar(0)) {
+        const auto sl = scaling_limits(l, p.cartesian);
+        Scalar acc = sl.acceleration;
+        T = std::max(T, TrapezoidalProfile<Scalar>::minimum_duration(sl.velocity, acc));
+        for (int iter = 0; iter < 12 && line_ok && !done; ++iter) {
+          const Timed seg(l, TrapezoidalProfile<Scalar>(sl.velocity, acc, T));
+          if (!detail::transfer::sample_line(ik, seg, q, dt, p, qs, ts, why)) {
+            line_ok = false;
+            break;
+          }
+          detail::transfer::ratios(q, qs, ts, vmax, p.joint_acceleration, dt, vr, ar);
+          if (vr <= Scalar(1) && ar <= Scalar(1)) {
+            done = true;
+          } else if (vr > p.max_speed_ratio) {
+            why = TransferReason::NearSingular;
+            line_ok = false;
+          } else {
+            // joint limits: a gentler ramp (a stretched trapezoid keeps its ramp
+            // acceleration) and a longer line (speeds scale with 1/T)
+            if (ar > Scalar(1)) {
+              acc /= ar * Scalar(1.02);
+              T = std::max(T, TrapezoidalProfile<Scalar>::minimum_duration(sl.velocity, acc));
+            }
+            if (vr > Scalar(1)) T *= vr * Scalar(1.02);
+          }
+        }
+      } else {
+        done = true;  // a zero-length leg (the via point on an end): nothing to add
+        qs.clear();
+        ts.clear();
+      }
+    }
+    if (!line_ok || !done) {
+      if (why == TransferReason::None) why = TransferReason::NearSingular;
+      line_ok = false;
+      break;
+    }
+    for (std::size_t k = 0; k < qs.size(); ++k) {
+      plan.q.push_back(qs[k]);
+      plan.time.push_back(t0 + ts[k]);
+    }
+    plan.max_speed_ratio = std::max(plan.max_speed_ratio, vr);
+    plan.max_acceleration_ratio = std::max(plan.max_acceleration_ratio, ar);
+    if (!qs.empty()) {
+      q = qs.back();
+      t0 += ts.back();
+    }
+  }
+  if (!line_ok && !p.allow_joint_fallback) {
+    TransferPlan<Scalar> none;
+    none.status = TransferStatus::NotALine;
+    none.reason = why;
+    return none;
+  }
+  if (!line_ok) {
+    TransferPlan<Scalar> j = plan_joint_move(ik, q_start, goal, duration, timing, p);
+    j.reason = why;
+    return j;
+  }
+  plan.status = TransferStatus::Ok;
+  plan.kind = via ? TransferKind::ViaPoint : TransferKind::Line;
+  plan.legs = static_cast<int>(legs.size());
+  if (via) plan.via = *via;
+  plan.duration = t0;
+  return plan;
+}
+
+}  // namespace stackpick

@@ -5,6 +5,7 @@
  */
 #pragma once
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/adjoint.hpp"

@@ -19,3 +19,16 @@ if(DOXYGEN_FOUND AND STACKPICK_BUILD_TESTS)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties("docs: doxygen is warning-free" PROPERTIES LABELS docs)
 endif()
+
+# The module graph of docs/architecture.md holds on include/ (and the checker finds a
+# header that breaks it).
+if(STACKPICK_BUILD_TESTS)
+  add_test(NAME "docs: include rules of the module graph"
+    COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_include_rules.cmake)
+  add_test(NAME "docs: include-rule checker finds violations"
+    COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}/tests/data/include_rules_bad
+      -P ${PROJECT_SOURCE_DIR}/cmake/check_include_rules.cmake)
+  set_tests_properties("docs: include rules of the module graph" PROPERTIES LABELS docs)
+  set_tests_properties("docs: include-rule checker finds violations" PROPERTIES LABELS docs
+    PASS_REGULAR_EXPRESSION "4 include-rule violation\\(s\\)")
+endif()

@@ -17,6 +17,7 @@
  * and `Namef` for float (Sophus's and manif's convention). Used where float is a real
  * use: geometry, kinematics, motion, servo and the camera model (per-pixel work).
  */
+// NOLINTBEGIN(bugprone-macro-parentheses): Name is a template name, not an expression.
 #define STACKPICK_SCALAR_ALIASES(Name) \
   using Name##d = Name<double>;        \
   using Name##f = Name<float>
@@ -27,6 +28,7 @@
  * their templates still compile for float, spelled out as `Name<float>`.
  */
 #define STACKPICK_DOUBLE_ALIAS(Name) using Name##d = Name<double>
+// NOLINTEND(bugprone-macro-parentheses)
 
 namespace stackpick {
 

@@ -270,7 +270,7 @@ inline void write_intrinsics(cv::FileStorage& fs, const std::string& prefix, con
 
 inline void write_pose(cv::FileStorage& fs, const std::string& key, const Posed& T) {
   cv::Mat M(4, 4, CV_64F);
-  const Matrix4<double> m = T.matrix();
+  const Matrix4<double>& m = T.matrix();
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) M.at<double>(r, c) = m(r, c);
   fs << key << M;

@@ -495,7 +495,8 @@ class DetectionCore {
     float best_lo = 0, best_slope = 0;
     for (int i = 0; i < m; ++i) order_[std::size_t(i)] = i;
     for (int k = 0; k <= 16; ++k) {
-      const float sl = 0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);
+      // (k + 1) / 2 in integers: the slopes 0, ±1, ±2, … steps of 0.0025 in turn.
+      const float sl = 0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);  // NOLINT(bugprone-integer-division)
       // Sorted residuals by insertion from the previous slope's order: nearly sorted already.
       for (int i = 0; i < m; ++i) {
         const int id = order_[std::size_t(i)];

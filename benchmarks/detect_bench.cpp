@@ -98,6 +98,6 @@ BENCHMARK(BM_Stackpick_EdgesDetect)->Unit(benchmark::kMicrosecond);
 
 STACKPICK_BENCH_RATIO("hardware pipeline vs thesis full-ROI filter chain", "BM_Thesis_FullRoiChain",
                       "BM_Stackpick_HardwareDetect");
-STACKPICK_BENCH_RATIO("band filtering vs filtering the whole ROI (same output)", "BM_Stackpick_HardwareDetectWholeRoi",
-                      "BM_Stackpick_HardwareDetect");
+STACKPICK_BENCH_RATIO("band filtering vs filtering the whole ROI (same output)",
+                      "BM_Stackpick_HardwareDetectWholeRoi", "BM_Stackpick_HardwareDetect");
 STACKPICK_BENCH_MAIN()

@@ -89,8 +89,8 @@ BENCHMARK(BM_Kdl_FrameTimesTwist);
 #endif
 }  // namespace
 
-STACKPICK_BENCH_RATIO("twist frame change: Ad 6x6 product / transform_twist", "BM_Stackpick_AdjointMatrixProduct",
-                      "BM_Stackpick_TransformTwist");
+STACKPICK_BENCH_RATIO("twist frame change: Ad 6x6 product / transform_twist",
+                      "BM_Stackpick_AdjointMatrixProduct", "BM_Stackpick_TransformTwist");
 STACKPICK_BENCH_RATIO("twist frame change: KDL Frame*Twist / transform_twist", "BM_Kdl_FrameTimesTwist",
                       "BM_Stackpick_TransformTwist");
 STACKPICK_BENCH_MAIN()

@@ -134,8 +134,9 @@ BENCHMARK(BM_Stackpick_IkNearest);
 
 #if defined(STACKPICK_HAVE_KDL)
 KDL::Frame to_kdl(const Posed& T) {
-  return KDL::Frame(KDL::Rotation(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2)),
-                    KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
+  return KDL::Frame(
+      KDL::Rotation(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2)),
+      KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
 }
 Posed from_kdl(const KDL::Frame& F) {
   Posed T = Posed::Identity();
@@ -155,7 +156,8 @@ KDL::JntArray to_kdl(const UrChain::JointVector& q) {
 KDL::Chain kdl_chain_standard(const UrChain& c) {
   KDL::Chain k;
   for (const auto& r : c.dh())
-    k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ), KDL::Frame::DH(r.a, r.alpha, r.d, r.theta_offset)));
+    k.addSegment(
+        KDL::Segment(KDL::Joint(KDL::Joint::RotZ), KDL::Frame::DH(r.a, r.alpha, r.d, r.theta_offset)));
   k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), to_kdl(c.flange_T_tool())));
   return k;
 }
@@ -164,7 +166,8 @@ KDL::Chain kdl_chain_standard(const UrChain& c) {
 KDL::Chain kdl_chain_modified(const UrChain& c) {
   KDL::Chain k;
   for (const auto& r : c.dh()) {
-    k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::None), KDL::Frame::DH_Craig1989(r.a, r.alpha, 0.0, 0.0)));
+    k.addSegment(
+        KDL::Segment(KDL::Joint(KDL::Joint::None), KDL::Frame::DH_Craig1989(r.a, r.alpha, 0.0, 0.0)));
     k.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
                               KDL::Frame(KDL::Rotation::RotZ(r.theta_offset), KDL::Vector(0, 0, r.d))));
   }
@@ -173,7 +176,8 @@ KDL::Chain kdl_chain_modified(const UrChain& c) {
 }
 
 [[noreturn]] void mismatch(const char* what, double err) {
-  std::fprintf(stderr, "kinematics_bench: %s disagrees with KDL (max error %.3g > 1e-12): aborting\n", what, err);
+  std::fprintf(stderr, "kinematics_bench: %s disagrees with KDL (max error %.3g > 1e-12): aborting\n", what,
+               err);
   std::abort();
 }
 
@@ -198,7 +202,8 @@ void check_chain(const UrChain& c, const KDL::Chain& k, const char* label) {
     fk_err = std::max(fk_err, (T.matrix() - from_kdl(F).matrix()).cwiseAbs().maxCoeff());
     jac_err = std::max(jac_err, (Jo - J.data).cwiseAbs().maxCoeff());
   }
-  std::printf("KDL agreement, %-28s FK %.2e, Jacobian %.2e (10000 random q in [-2pi, 2pi])\n", label, fk_err, jac_err);
+  std::printf("KDL agreement, %-28s FK %.2e, Jacobian %.2e (10000 random q in [-2pi, 2pi])\n", label, fk_err,
+              jac_err);
   if (!(fk_err <= 1e-12)) mismatch("FK", fk_err);
   if (!(jac_err <= 1e-12)) mismatch("Jacobian", jac_err);
 }
@@ -209,7 +214,8 @@ bool check_against_kdl() {
   // The same arm as a modified-DH table: rows (aᵢ₋₁, αᵢ₋₁, dᵢ, θᵢ) and UR's a6 = α6 = 0.
   std::array<DhParametersd, 6> mdh;
   for (std::size_t i = 0; i < 6; ++i)
-    mdh[i] = {i == 0 ? 0.0 : c.dh()[i - 1].a, i == 0 ? 0.0 : c.dh()[i - 1].alpha, c.dh()[i].d, c.dh()[i].theta_offset};
+    mdh[i] = {i == 0 ? 0.0 : c.dh()[i - 1].a, i == 0 ? 0.0 : c.dh()[i - 1].alpha, c.dh()[i].d,
+              c.dh()[i].theta_offset};
   const UrChain m(mdh, DhConvention::Modified, c.limits(), c.flange_T_tool());
   check_chain(m, kdl_chain_modified(m), "UR10 + tool, modified DH:");
   check_chain(m, kdl_chain_standard(c), "modified vs KDL standard:");
@@ -227,8 +233,10 @@ bool check_against_kdl() {
       ik_err = std::max(ik_err, (from_kdl(F).matrix() - T.matrix()).cwiseAbs().maxCoeff());
       ++solutions;
     }
-  std::printf("KDL agreement, closed-form IK:            max |FK_kdl(IK(T)) - T| %.2e over %d solutions of %d targets\n",
-              ik_err, solutions, kCount);
+  std::printf(
+      "KDL agreement, closed-form IK:            max |FK_kdl(IK(T)) - T| %.2e over %d solutions of %d "
+      "targets\n",
+      ik_err, solutions, kCount);
   if (!(ik_err <= 1e-10)) mismatch("IK round trip through KDL FK", ik_err);
   // How KDL's iterative solver fares on the same targets and seeds (for the docs).
   KDL::ChainIkSolverVel_pinv vel(k);
@@ -238,16 +246,21 @@ bool check_against_kdl() {
   double kdl_err = 0;
   for (int i = 0; i < kCount; ++i) {
     KDL::JntArray out(6);
-    const int rc = nr.CartToJnt(to_kdl(d.seeds[static_cast<std::size_t>(i)]), to_kdl(d.targets[static_cast<std::size_t>(i)]), out);
+    const int rc = nr.CartToJnt(to_kdl(d.seeds[static_cast<std::size_t>(i)]),
+                                to_kdl(d.targets[static_cast<std::size_t>(i)]), out);
     if (rc >= 0) {
       ++ok;
       KDL::Frame F;
       fk.JntToCart(out, F);
-      kdl_err = std::max(kdl_err, (from_kdl(F).matrix() - d.targets[static_cast<std::size_t>(i)].matrix()).cwiseAbs().maxCoeff());
+      kdl_err = std::max(
+          kdl_err,
+          (from_kdl(F).matrix() - d.targets[static_cast<std::size_t>(i)].matrix()).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("KDL ChainIkSolverPos_NR_JL (eps 1e-6, 100 iterations), seeds within 0.2 rad: %d/%d converged, "
-              "max pose error %.2e\n\n", ok, kCount, kdl_err);
+  std::printf(
+      "KDL ChainIkSolverPos_NR_JL (eps 1e-6, 100 iterations), seeds within 0.2 rad: %d/%d converged, "
+      "max pose error %.2e\n\n",
+      ok, kCount, kdl_err);
   return true;
 }
 // Runs before main(), hence before any timing.
@@ -294,7 +307,8 @@ void BM_Kdl_IkNrJl(benchmark::State& state) {
   const KDL::Chain k = kdl_chain_standard(d.chain);
   KDL::ChainFkSolverPos_recursive fk(k);
   KDL::ChainIkSolverVel_pinv vel(k);
-  KDL::ChainIkSolverPos_NR_JL nr(k, to_kdl(d.chain.limits().lower), to_kdl(d.chain.limits().upper), fk, vel, 100, 1e-6);
+  KDL::ChainIkSolverPos_NR_JL nr(k, to_kdl(d.chain.limits().lower), to_kdl(d.chain.limits().upper), fk, vel,
+                                 100, 1e-6);
   std::vector<KDL::JntArray> seeds;
   std::vector<KDL::Frame> targets;
   for (int i = 0; i < kCount; ++i) {
@@ -315,7 +329,9 @@ BENCHMARK(BM_Kdl_IkNrJl);
 }  // namespace
 
 STACKPICK_BENCH_RATIO("UR10 FK: KDL ChainFkSolverPos_recursive / ours", "BM_Kdl_Fk", "BM_Stackpick_Fk");
-STACKPICK_BENCH_RATIO("UR10 FK+Jacobian: KDL FkPos+JntToJac / ours", "BM_Kdl_FkJacobian", "BM_Stackpick_FkJacobian");
-STACKPICK_BENCH_RATIO("UR10 IK: KDL NR_JL (1 sol.) / ours nearest-seed", "BM_Kdl_IkNrJl", "BM_Stackpick_IkNearest");
+STACKPICK_BENCH_RATIO("UR10 FK+Jacobian: KDL FkPos+JntToJac / ours", "BM_Kdl_FkJacobian",
+                      "BM_Stackpick_FkJacobian");
+STACKPICK_BENCH_RATIO("UR10 IK: KDL NR_JL (1 sol.) / ours nearest-seed", "BM_Kdl_IkNrJl",
+                      "BM_Stackpick_IkNearest");
 STACKPICK_BENCH_RATIO("UR10 IK: KDL NR_JL (1 sol.) / ours all 8", "BM_Kdl_IkNrJl", "BM_Stackpick_IkAll");
 STACKPICK_BENCH_MAIN()

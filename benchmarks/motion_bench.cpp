@@ -51,8 +51,10 @@ Posed make(const Eigen::Vector3d& p, const Eigen::AngleAxisd& aa) {
 }
 
 // The approach of the pick cycle: 0.5 m down and across while turning 0.8 rad.
-const Posed kLineStart = make({0.6, -0.2, 0.55}, Eigen::AngleAxisd(3.0, Eigen::Vector3d(1, 0.1, 0).normalized()));
-const Posed kLineEnd = make({0.8, 0.15, 0.25}, Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, 0.3, 0.2).normalized()));
+const Posed kLineStart =
+    make({0.6, -0.2, 0.55}, Eigen::AngleAxisd(3.0, Eigen::Vector3d(1, 0.1, 0).normalized()));
+const Posed kLineEnd =
+    make({0.8, 0.15, 0.25}, Eigen::AngleAxisd(2.4, Eigen::Vector3d(1, 0.3, 0.2).normalized()));
 // A 120° arc of radius 0.3 m in a tilted plane, turning the tool by 0.6 rad.
 const Eigen::Vector3d kCentre(0.7, 0.0, 0.4);
 const Eigen::Vector3d kNormal = Eigen::Vector3d(0.2, -0.3, 1.0).normalized();
@@ -67,7 +69,8 @@ const auto& line() {
   return seg;
 }
 const auto& arc() {
-  static const auto seg = time_trapezoidal(CircularSegmentd::from_centre(kArcStart, kArcEnd, kCentre), limits());
+  static const auto seg =
+      time_trapezoidal(CircularSegmentd::from_centre(kArcStart, kArcEnd, kCentre), limits());
   return seg;
 }
 
@@ -82,14 +85,15 @@ std::vector<double> times(double T) {
 
 #if defined(STACKPICK_HAVE_KDL)
 KDL::Frame to_kdl(const Posed& T) {
-  return KDL::Frame(KDL::Rotation(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2)),
-                    KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
+  return KDL::Frame(
+      KDL::Rotation(T(0, 0), T(0, 1), T(0, 2), T(1, 0), T(1, 1), T(1, 2), T(2, 0), T(2, 1), T(2, 2)),
+      KDL::Vector(T(0, 3), T(1, 3), T(2, 3)));
 }
 KDL::Vector to_kdl(const Eigen::Vector3d& v) { return KDL::Vector(v.x(), v.y(), v.z()); }
 
 std::unique_ptr<KDL::Trajectory_Segment> kdl_line() {
-  auto* path = new KDL::Path_Line(to_kdl(kLineStart), to_kdl(kLineEnd), new KDL::RotationalInterpolation_SingleAxis(),
-                                  kEqRadius);
+  auto* path = new KDL::Path_Line(to_kdl(kLineStart), to_kdl(kLineEnd),
+                                  new KDL::RotationalInterpolation_SingleAxis(), kEqRadius);
   auto* prof = new KDL::VelocityProfile_Trap(kVel, kAcc);
   prof->SetProfile(0, path->PathLength());
   return std::make_unique<KDL::Trajectory_Segment>(path, prof);
@@ -97,7 +101,8 @@ std::unique_ptr<KDL::Trajectory_Segment> kdl_line() {
 std::unique_ptr<KDL::Trajectory_Segment> kdl_arc() {
   const double alpha = arc().path().arc_angle();
   auto* path = new KDL::Path_Circle(to_kdl(kArcStart), to_kdl(kCentre), to_kdl(kArcEnd.translation()),
-                                    to_kdl(kArcEnd).M, alpha, new KDL::RotationalInterpolation_SingleAxis(), kEqRadius);
+                                    to_kdl(kArcEnd).M, alpha, new KDL::RotationalInterpolation_SingleAxis(),
+                                    kEqRadius);
   auto* prof = new KDL::VelocityProfile_Trap(kVel, kAcc);
   prof->SetProfile(0, path->PathLength());
   return std::make_unique<KDL::Trajectory_Segment>(path, prof);
@@ -107,8 +112,8 @@ std::unique_ptr<KDL::Trajectory_Segment> kdl_arc() {
 template <typename Traj>
 double kdl_difference(const Traj& ours, KDL::Trajectory_Segment& kdl, const char* what) {
   if (std::abs(ours.duration() - kdl.Duration()) > 1e-9) {
-    std::fprintf(stderr, "motion_bench: %s duration %.12f s differs from KDL's %.12f s\n", what, ours.duration(),
-                 kdl.Duration());
+    std::fprintf(stderr, "motion_bench: %s duration %.12f s differs from KDL's %.12f s\n", what,
+                 ours.duration(), kdl.Duration());
     std::abort();
   }
   double worst = 0;
@@ -128,11 +133,12 @@ double kdl_difference(const Traj& ours, KDL::Trajectory_Segment& kdl, const char
     }
   }
   if (!(worst <= 1e-9)) {
-    std::fprintf(stderr, "motion_bench: %s poses/twists differ from KDL's by %.3g (> 1e-9): not timing\n", what, worst);
+    std::fprintf(stderr, "motion_bench: %s poses/twists differ from KDL's by %.3g (> 1e-9): not timing\n",
+                 what, worst);
     std::abort();
   }
-  std::printf("KDL agreement: %-6s max |ours - KDL| over 2001 poses and twists = %.2e (duration %.6f s)\n", what,
-              worst, ours.duration());
+  std::printf("KDL agreement: %-6s max |ours - KDL| over 2001 poses and twists = %.2e (duration %.6f s)\n",
+              what, worst, ours.duration());
   return worst;
 }
 
@@ -328,15 +334,18 @@ BENCHMARK(BM_Eigen_SlerpFixedPair);
 
 }  // namespace
 
-STACKPICK_BENCH_RATIO("line, one pose: KDL Trajectory_Segment::Pos / ours", "BM_Kdl_LinePos", "BM_Stackpick_LinePose");
-STACKPICK_BENCH_RATIO("arc, one pose: KDL Trajectory_Segment::Pos / ours", "BM_Kdl_ArcPos", "BM_Stackpick_ArcPose");
+STACKPICK_BENCH_RATIO("line, one pose: KDL Trajectory_Segment::Pos / ours", "BM_Kdl_LinePos",
+                      "BM_Stackpick_LinePose");
+STACKPICK_BENCH_RATIO("arc, one pose: KDL Trajectory_Segment::Pos / ours", "BM_Kdl_ArcPos",
+                      "BM_Stackpick_ArcPose");
 STACKPICK_BENCH_RATIO("line, pose+twist+acc: KDL Pos+Vel+Acc / ours sample()", "BM_Kdl_LinePosVelAcc",
                       "BM_Stackpick_LineSample");
 STACKPICK_BENCH_RATIO("line, whole segment at 1 kHz: KDL Pos loop / ours", "BM_Kdl_LineWholeSegment1kHz",
                       "BM_Stackpick_LineWholeSegment1kHz");
 STACKPICK_BENCH_RATIO("arc, whole segment at 1 kHz: KDL Pos loop / ours", "BM_Kdl_ArcWholeSegment1kHz",
                       "BM_Stackpick_ArcWholeSegment1kHz");
-STACKPICK_BENCH_RATIO("slerp: Eigen Quaternion::slerp / ours (thesis form)", "BM_Eigen_Slerp", "BM_Stackpick_Slerp");
+STACKPICK_BENCH_RATIO("slerp: Eigen Quaternion::slerp / ours (thesis form)", "BM_Eigen_Slerp",
+                      "BM_Stackpick_Slerp");
 STACKPICK_BENCH_RATIO("slerp, fixed pair: Eigen / ours SlerpInterpolator::at", "BM_Eigen_SlerpFixedPair",
                       "BM_Stackpick_SlerpInterpolatorAt");
 STACKPICK_BENCH_MAIN()

@@ -181,7 +181,8 @@ KDL::Twist to_kdl(const Twistd& V) {
 }
 
 [[noreturn]] void mismatch(const char* what, double err, double tol) {
-  std::fprintf(stderr, "servo_bench: KDL agreement check FAILED: %s differs by %.3e (tolerance %.1e)\n", what, err, tol);
+  std::fprintf(stderr, "servo_bench: KDL agreement check FAILED: %s differs by %.3e (tolerance %.1e)\n", what,
+               err, tol);
   std::abort();
 }
 
@@ -218,16 +219,20 @@ void check_against_kdl() {
       plain.CartToJnt(to_kdl(q), to_kdl(V), qd);
       Vec6 ours = Vec6::Zero();
       dls_solve(J, V.coeffs(), lambda * lambda, ours);
-      worst_plain = std::max(worst_plain, (ours - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
+      worst_plain =
+          std::max(worst_plain, (ours - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
       weighted.CartToJnt(to_kdl(q), to_kdl(V), qd);
       dls_solve(weight_jacobian(J, L), weight_twist(V.coeffs(), L), lambda * lambda, ours);
-      worst_weighted = std::max(worst_weighted, (ours - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
+      worst_weighted =
+          std::max(worst_weighted, (ours - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
       // The full servo step, twist in the base frame, no limits in play.
       const auto r = servo.step(q, V, 0.002);
       if (r.status != ServoStatus::Ok) mismatch("servo status (expected ok)", 1.0, 0.0);
-      worst_servo = std::max(worst_servo, (r.joint_velocity - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
+      worst_servo = std::max(worst_servo,
+                             (r.joint_velocity - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
     }
-  std::printf("KDL agreement over %zu configurations (lambda = %.2f, eps = 1e10):\n", 2 * d.far_q.size(), lambda);
+  std::printf("KDL agreement over %zu configurations (lambda = %.2f, eps = 1e10):\n", 2 * d.far_q.size(),
+              lambda);
   std::printf("  Jacobian vs ChainJntToJacSolver            max |diff| = %.2e\n", worst_jac);
   std::printf("  dls_solve vs wdls (thesis, W = I)          max rel    = %.2e\n", worst_plain);
   std::printf("  dls_solve(W J, W V) vs wdls(weight_ts = W) max rel    = %.2e\n", worst_weighted);
@@ -270,7 +275,8 @@ BENCHMARK(BM_Kdl_ServoStep);
 }  // namespace
 
 STACKPICK_BENCH_RATIO("servo step: KDL fk+wdls / Servo::step", "BM_Kdl_ServoStep", "BM_Stackpick_ServoStep");
-STACKPICK_BENCH_RATIO("servo step: KDL fk+wdls / fk+jacobian+dls_solve", "BM_Kdl_ServoStep", "BM_Stackpick_DlsStep");
+STACKPICK_BENCH_RATIO("servo step: KDL fk+wdls / fk+jacobian+dls_solve", "BM_Kdl_ServoStep",
+                      "BM_Stackpick_DlsStep");
 STACKPICK_BENCH_RATIO("hand-written minimal step / Servo::step", "BM_HandWritten_MinimalStep",
                       "BM_Stackpick_ServoStep");
 STACKPICK_BENCH_RATIO("hand-written minimal step / fk+jacobian+dls_solve", "BM_HandWritten_MinimalStep",

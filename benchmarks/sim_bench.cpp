@@ -85,8 +85,8 @@ BENCHMARK(BM_Sim_DepthSensorModel)->Unit(benchmark::kMillisecond);
 
 STACKPICK_BENCH_RATIO("sim frame: naive full supersampling / adaptive", "BM_Sim_RenderFullSupersampling",
                       "BM_Sim_RenderAdaptive");
-STACKPICK_BENCH_RATIO("sim frame: distorted + separate depth / aligned default", "BM_Sim_RenderPlumbBobWithSeparateDepth",
-                      "BM_Sim_RenderAdaptive");
+STACKPICK_BENCH_RATIO("sim frame: distorted + separate depth / aligned default",
+                      "BM_Sim_RenderPlumbBobWithSeparateDepth", "BM_Sim_RenderAdaptive");
 // One core: OpenCV's own thread pool (median, blur) would otherwise take the second one.
 static const int kOneThread = (cv::setNumThreads(1), 0);
 

@@ -46,7 +46,8 @@ struct Sequence {
   }
   NotchFramed frame(std::size_t i) const {
     const std::size_t k = i % kFrames;
-    return NotchFramed{times[k] + kPeriod * static_cast<double>(i / kFrames), frames[k].data(), frames[k].size()};
+    return NotchFramed{times[k] + kPeriod * static_cast<double>(i / kFrames), frames[k].data(),
+                       frames[k].size()};
   }
 };
 const Sequence& sequence() {
@@ -72,7 +73,8 @@ void BM_Ours_ConveyorEstimatorUpdateFloat(benchmark::State& state) {
   std::vector<std::vector<NotchMeasurement<float>>> ff;
   for (const auto& f : s.frames) {
     std::vector<NotchMeasurement<float>> g;
-    for (const auto& m : f) g.push_back(NotchMeasurement<float>{m.world.cast<float>(), m.sigma.cast<float>()});
+    for (const auto& m : f)
+      g.push_back(NotchMeasurement<float>{m.world.cast<float>(), m.sigma.cast<float>()});
     ff.push_back(g);
   }
   ConveyorEstimator<float> est;
@@ -135,8 +137,8 @@ BENCHMARK(BM_Kalman_JointConstantVelocity);
 
 STACKPICK_BENCH_RATIO("per-frame update: thesis consecutive-frame / ours", "BM_Thesis_ConsecutiveFrameUpdate",
                       "BM_Ours_ConveyorEstimatorUpdate");
-STACKPICK_BENCH_RATIO("per-frame update: joint CV Kalman (17 states/axis) / ours", "BM_Kalman_JointConstantVelocity",
-                      "BM_Ours_ConveyorEstimatorUpdate");
+STACKPICK_BENCH_RATIO("per-frame update: joint CV Kalman (17 states/axis) / ours",
+                      "BM_Kalman_JointConstantVelocity", "BM_Ours_ConveyorEstimatorUpdate");
 STACKPICK_BENCH_RATIO("per-frame update: ours double / ours float", "BM_Ours_ConveyorEstimatorUpdate",
                       "BM_Ours_ConveyorEstimatorUpdateFloat");
 STACKPICK_BENCH_MAIN()

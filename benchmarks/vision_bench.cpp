@@ -33,7 +33,8 @@ cv::Mat depth_image(int w, int h) {
   std::mt19937 g(7);
   std::uniform_int_distribution<int> z(850, 1000);
   for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) d.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>((u + v) % 23 == 0 ? 0 : z(g));
+    for (int u = 0; u < w; ++u)
+      d.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>((u + v) % 23 == 0 ? 0 : z(g));
   return d;
 }
 
@@ -50,8 +51,8 @@ void BM_Stackpick_WorldCloud(benchmark::State& state) {
     benchmark::DoNotOptimize(n);
     benchmark::ClobberMemory();
   }
-  state.counters["ns_per_pixel"] =
-      benchmark::Counter(kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_pixel"] = benchmark::Counter(
+      kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(kPixels) *
                           (2 + 12 + 1 + 12));
 }
@@ -77,15 +78,16 @@ void BM_PerPixel_Deproject(benchmark::State& state) {
     }
     benchmark::ClobberMemory();
   }
-  state.counters["ns_per_pixel"] =
-      benchmark::Counter(kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_pixel"] = benchmark::Counter(
+      kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_PerPixel_Deproject)->Unit(benchmark::kMillisecond);
 
 void BM_OpenCV_UndistortPoints(benchmark::State& state) {
   const CameraIntrinsicsd k = d455_plumb_bob();
   const cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
-  const cv::Mat D = (cv::Mat_<double>(1, 5) << k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
+  const cv::Mat D =
+      (cv::Mat_<double>(1, 5) << k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
   const Posed T = CameraFile::default_world_T_camera();
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
@@ -111,8 +113,8 @@ void BM_OpenCV_UndistortPoints(benchmark::State& state) {
     }
     benchmark::ClobberMemory();
   }
-  state.counters["ns_per_pixel"] =
-      benchmark::Counter(kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_pixel"] = benchmark::Counter(
+      kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_OpenCV_UndistortPoints)->Unit(benchmark::kMillisecond);
 
@@ -124,8 +126,8 @@ void BM_Memcpy_SameBytes(benchmark::State& state) {
     std::copy(a.begin(), a.end(), b.begin());
     benchmark::ClobberMemory();
   }
-  state.counters["ns_per_pixel"] =
-      benchmark::Counter(kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_pixel"] = benchmark::Counter(
+      kPixels, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Memcpy_SameBytes)->Unit(benchmark::kMillisecond);
 
@@ -143,8 +145,8 @@ void BM_Stackpick_Registration(benchmark::State& state) {
     reg.align(depth);
     benchmark::ClobberMemory();
   }
-  state.counters["ns_per_depth_pixel"] =
-      benchmark::Counter(848.0 * 480.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_depth_pixel"] = benchmark::Counter(
+      848.0 * 480.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Stackpick_Registration)->Unit(benchmark::kMillisecond);
 
@@ -152,8 +154,8 @@ BENCHMARK(BM_Stackpick_Registration)->Unit(benchmark::kMillisecond);
 
 STACKPICK_BENCH_RATIO("depth image -> world cloud vs per-pixel deproject", "BM_PerPixel_Deproject",
                       "BM_Stackpick_WorldCloud");
-STACKPICK_BENCH_RATIO("depth image -> world cloud vs cv::undistortPoints + transform", "BM_OpenCV_UndistortPoints",
-                      "BM_Stackpick_WorldCloud");
+STACKPICK_BENCH_RATIO("depth image -> world cloud vs cv::undistortPoints + transform",
+                      "BM_OpenCV_UndistortPoints", "BM_Stackpick_WorldCloud");
 STACKPICK_BENCH_RATIO("memcpy of the same bytes vs world cloud (1 = memory speed)", "BM_Memcpy_SameBytes",
                       "BM_Stackpick_WorldCloud");
 STACKPICK_BENCH_MAIN()

@@ -29,8 +29,8 @@ Posed tool_pose(double x, double y, double z, double yaw) {
 
 void print_sample(const char* label, const CartesianSampled& s) {
   const Eigen::Vector3d p = s.pose.translation();
-  std::printf("  %-6s t = %6.3f s  p = (%+.4f %+.4f %+.4f) m  |v| = %.4f m/s  |w| = %.4f rad/s\n", label, s.time,
-              p.x(), p.y(), p.z(), s.twist.linear().norm(), s.twist.angular().norm());
+  std::printf("  %-6s t = %6.3f s  p = (%+.4f %+.4f %+.4f) m  |v| = %.4f m/s  |w| = %.4f rad/s\n", label,
+              s.time, p.x(), p.y(), p.z(), s.twist.linear().norm(), s.twist.angular().norm());
 }
 
 template <typename Traj>
@@ -60,15 +60,17 @@ int main() {
   const Posed lift = tool_pose(0.78, 0.05, 0.45, 0.3);
   const Posed over_box = tool_pose(0.78, -0.55, 0.45, 1.2);
   const Eigen::Vector3d centre(0.78, -0.25, 0.45);
-  const auto swing = time_trapezoidal(CircularSegmentd::from_centre(lift, over_box, centre, Eigen::Vector3d(1, 0, 0)),
-                                      limits);
+  const auto swing = time_trapezoidal(
+      CircularSegmentd::from_centre(lift, over_box, centre, Eigen::Vector3d(1, 0, 0)), limits);
   print_segment("circular swing", swing);
   std::printf("  arc: radius %.3f m, angle %.1f deg, highest point z = %.3f m\n", swing.path().radius(),
-              swing.path().arc_angle() * 180 / pi<double>, swing.pose(swing.duration() / 2).translation().z());
+              swing.path().arc_angle() * 180 / pi<double>,
+              swing.pose(swing.duration() / 2).translation().z());
 
   // 3. Waypoints at the 1 kHz servo rate, into storage allocated once.
   const double period = 0.001;
-  std::vector<CartesianSampled> waypoints(std::max(approach.sample_count(period), swing.sample_count(period)));
+  std::vector<CartesianSampled> waypoints(
+      std::max(approach.sample_count(period), swing.sample_count(period)));
   const SampleResult a = approach.sample_all(period, waypoints.data(), waypoints.size());
   double worst_line = 0, worst_speed = 0, worst_w = 0;
   const Eigen::Vector3d d = (behind_notch.translation() - hover.translation()).normalized();
@@ -80,8 +82,9 @@ int main() {
   }
   ok = ok && a.status == SampleStatus::Ok && waypoints[0].pose.matrix() == hover.matrix() &&
        waypoints[a.count - 1].pose.matrix() == behind_notch.matrix();
-  std::printf("approach: %zu waypoints at 1 kHz, max distance from the line %.1e m, peak %.4f m/s, %.4f rad/s\n",
-              a.count, worst_line, worst_speed, worst_w);
+  std::printf(
+      "approach: %zu waypoints at 1 kHz, max distance from the line %.1e m, peak %.4f m/s, %.4f rad/s\n",
+      a.count, worst_line, worst_speed, worst_w);
   ok = ok && worst_line < 1e-12 && worst_speed <= limits.linear_velocity * (1 + 1e-12) &&
        worst_w <= limits.angular_velocity * (1 + 1e-12);
 
@@ -89,14 +92,14 @@ int main() {
   double worst_circle = 0;
   worst_speed = 0;
   for (std::size_t k = 0; k < b.count; ++k) {
-    worst_circle = std::max(worst_circle,
-                            std::abs((waypoints[k].pose.translation() - centre).norm() - swing.path().radius()));
+    worst_circle = std::max(
+        worst_circle, std::abs((waypoints[k].pose.translation() - centre).norm() - swing.path().radius()));
     worst_speed = std::max(worst_speed, waypoints[k].twist.linear().norm());
   }
   ok = ok && b.status == SampleStatus::Ok && waypoints[0].pose.matrix() == lift.matrix() &&
        waypoints[b.count - 1].pose.matrix() == over_box.matrix();
-  std::printf("swing:    %zu waypoints at 1 kHz, max distance from the circle %.1e m, peak %.4f m/s\n", b.count,
-              worst_circle, worst_speed);
+  std::printf("swing:    %zu waypoints at 1 kHz, max distance from the circle %.1e m, peak %.4f m/s\n",
+              b.count, worst_circle, worst_speed);
   ok = ok && worst_circle < 1e-12 && worst_speed <= limits.linear_velocity * (1 + 1e-12);
 
   std::printf("%s\n", ok ? "endpoints exact, geometry and limits check out" : "CHECK FAILED");

@@ -22,8 +22,8 @@ using namespace stackpick;
 void print_pose(const char* label, const Posed& T) {
   const Eigen::Vector3d p = T.translation();
   const Eigen::Vector3d z = T.linear().col(2);
-  std::printf("%s: p = (%+.4f %+.4f %+.4f) m, tool z axis = (%+.3f %+.3f %+.3f)\n", label, p.x(), p.y(), p.z(), z.x(),
-              z.y(), z.z());
+  std::printf("%s: p = (%+.4f %+.4f %+.4f) m, tool z axis = (%+.3f %+.3f %+.3f)\n", label, p.x(), p.y(),
+              p.z(), z.x(), z.y(), z.z());
 }
 
 void print_q(const char* label, const UrChain::JointVector& q) {
@@ -49,8 +49,8 @@ int main() {
 
   // 2. A pick pose over the belt centre line (x = 0.80 m), 0.05 m above a 0.105 m
   // stack: tool z down, tool y along the belt (+y_W), i.e. the servo frame A's axes.
-  const Posed pick = make_pose(exp_so3(Eigen::Vector3d(0.0, pi<double>, 0.0)), Eigen::Vector3d(0.80, 0.10, 0.155),
-                               "pick");
+  const Posed pick =
+      make_pose(exp_so3(Eigen::Vector3d(0.0, pi<double>, 0.0)), Eigen::Vector3d(0.80, 0.10, 0.155), "pick");
   print_pose("pick pose    ", pick);
   const IkSolutionsd all = ik.solve(pick);
   std::printf("\n%d IK solutions (shoulder / wrist / elbow branch, FK round-trip error):\n", all.size());
@@ -79,7 +79,8 @@ int main() {
   UrChain::JointVector wound = home;
   wound(5) -= 2 * pi<double>;
   const auto nearest_wound = ik.nearest(pick, wound);
-  if (nearest_wound) std::printf("seeded with q6 - 2π:   q6 = %+.4f rad (vs %+.4f)\n", (*nearest_wound)(5), (*nearest)(5));
+  if (nearest_wound)
+    std::printf("seeded with q6 - 2π:   q6 = %+.4f rad (vs %+.4f)\n", (*nearest_wound)(5), (*nearest)(5));
 
   // 4. Round trips.
   const double err_nearest = (ur.forward(*nearest).matrix() - pick.matrix()).cwiseAbs().maxCoeff();

@@ -30,9 +30,9 @@ namespace {
 using namespace stackpick;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
-constexpr double kBelt = 0.019;  // m/s along +y_W (thesis: 0.014-0.024 m/s)
-constexpr double kDt = 0.002;    // 500 Hz
-constexpr double kGain = 5.0;    // 1/s, pose-error feedback
+constexpr double kBelt = 0.019;                  // m/s along +y_W (thesis: 0.014-0.024 m/s)
+constexpr double kDt = 0.002;                    // 500 Hz
+constexpr double kGain = 5.0;                    // 1/s, pose-error feedback
 const Eigen::Vector3d kStart(0.8, -0.25, 0.25);  // over the belt centre line, 0.25 m up
 
 // Tool axis along the belt, tilted down by beta; tool x across the belt.
@@ -46,7 +46,8 @@ Eigen::Matrix3d tool_orientation(double beta) {
 
 // Frame A over the belt: x_A = −x_W, y_A = +y_W (belt velocity), z_A = −z_W (down).
 Posed frame_A() {
-  return make_pose(Eigen::Matrix3d(Eigen::Vector3d(-1, 1, -1).asDiagonal()), Eigen::Vector3d(0.8, 0.0, 0.0), "base_T_A");
+  return make_pose(Eigen::Matrix3d(Eigen::Vector3d(-1, 1, -1).asDiagonal()), Eigen::Vector3d(0.8, 0.0, 0.0),
+                   "base_T_A");
 }
 
 // The twist in A: feed-forward plus proportional correction of the pose error.
@@ -104,9 +105,10 @@ RunResult run(const char* title, const UrChain& ur10, double beta, const ServoPa
       out.within_limits = out.within_limits && std::abs(r.joint_velocity(j)) <= ur10.limits().max_velocity(j);
     out.rejected = out.rejected || r.status == ServoStatus::RejectedInput;
     if (r.status != last) {
-      std::printf("  t = %6.3f s  y = %+.3f m  %-30s kappa %s%6.1f  scale %.3f  lambda %.4f m  error %.2f mm\n", t,
-                  T.translation().y(), to_string(r.status), r.measure_exact ? "" : "<", r.condition,
-                  r.singularity_scale, r.damping, 1e3 * err);
+      std::printf(
+          "  t = %6.3f s  y = %+.3f m  %-30s kappa %s%6.1f  scale %.3f  lambda %.4f m  error %.2f mm\n", t,
+          T.translation().y(), to_string(r.status), r.measure_exact ? "" : "<", r.condition,
+          r.singularity_scale, r.damping, 1e3 * err);
       if (k > 0) ++out.transitions;
       last = r.status;
     }
@@ -114,22 +116,25 @@ RunResult run(const char* title, const UrChain& ur10, double beta, const ServoPa
   }
   std::printf("  closest to the wrist singularity: |q5| = %.3f rad, largest kappa %.1f\n", out.min_q5,
               out.max_condition);
-  std::printf("  tracking error: largest %.2f mm, final %.4f mm\n", 1e3 * out.max_error, 1e3 * out.final_error);
+  std::printf("  tracking error: largest %.2f mm, final %.4f mm\n", 1e3 * out.max_error,
+              1e3 * out.final_error);
   return out;
 }
 }  // namespace
 
 int main() {
   const UrChain ur10 = stackpick::ur10<double>();
-  std::printf("UR10 tool along the belt at %.3f m/s, %d Hz, frame A commands (see the header comment)\n", kBelt,
-              static_cast<int>(1 / kDt));
+  std::printf("UR10 tool along the belt at %.3f m/s, %d Hz, frame A commands (see the header comment)\n",
+              kBelt, static_cast<int>(1 / kDt));
 
   const ServoParamsd defaults;
   const RunResult r1 = run("run 1: beta = 0.20 rad, default parameters", ur10, 0.20, defaults);
-  const RunResult r2a = run("run 2a: beta = 0.08 rad, default parameters (hard stop at kappa 30)", ur10, 0.08, defaults);
+  const RunResult r2a =
+      run("run 2a: beta = 0.08 rad, default parameters (hard stop at kappa 30)", ur10, 0.08, defaults);
   ServoParamsd damped;
   damped.singularity_scaling = false;
-  const RunResult r2b = run("run 2b: beta = 0.08 rad, DLS damping alone (singularity_scaling = false)", ur10, 0.08, damped);
+  const RunResult r2b =
+      run("run 2b: beta = 0.08 rad, DLS damping alone (singularity_scaling = false)", ur10, 0.08, damped);
 
   // Checks: run 1 slows down and recovers (ok → decelerating → ok, no chatter) and
   // tracks; run 2a is held back by the hard stop; run 2b passes closer and tracks.
@@ -139,11 +144,14 @@ int main() {
     ok = ok && cond;
   };
   expect(r1.transitions == 2, "run 1: exactly two status transitions (ok -> decelerating -> ok)");
-  expect(r1.max_condition > 17.0 && r1.max_condition < 30.0, "run 1: decelerated without reaching the hard stop");
-  expect(r1.max_error < 0.01 && r1.final_error < 1e-4, "run 1: tracking within 10 mm, final error below 0.1 mm");
+  expect(r1.max_condition > 17.0 && r1.max_condition < 30.0,
+         "run 1: decelerated without reaching the hard stop");
+  expect(r1.max_error < 0.01 && r1.final_error < 1e-4,
+         "run 1: tracking within 10 mm, final error below 0.1 mm");
   expect(r2a.max_error > 0.05, "run 2a: the hard stop holds the tool back");
   expect(r2b.max_condition > 30.0, "run 2b: passes beyond moveit_servo's hard stop");
-  expect(r2b.max_error < 0.01 && r2b.final_error < 1e-4, "run 2b: tracking within 10 mm, final error below 0.1 mm");
+  expect(r2b.max_error < 0.01 && r2b.final_error < 1e-4,
+         "run 2b: tracking within 10 mm, final error below 0.1 mm");
   for (const RunResult* r : {&r1, &r2a, &r2b}) {
     expect(r->within_limits, "joint speeds within the UR10 limits");
     expect(!r->rejected, "no rejected input");

@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
   std::printf("envelope box: x %d y %d w %d h %d px\n\n", box.x, box.y, box.width, box.height);
 
   bool ok = true;
-  std::printf("%-9s %-13s %-29s %-26s %s\n", "notch y", "strategy", "world point [m]", "sigma x,y,z [mm]", "error [mm]");
+  std::printf("%-9s %-13s %-29s %-26s %s\n", "notch y", "strategy", "world point [m]", "sigma x,y,z [mm]",
+              "error [mm]");
   for (const double y : {-0.30, -0.155, 0.0, 0.155, 0.30}) {
     const Eigen::Vector3d truth(x_near - 0.0075, y, top);  // notch top edge, middle of the 15 mm overhang
     const auto px = cam.project(camera_T_world * truth);
@@ -84,9 +85,9 @@ int main(int argc, char** argv) {
         continue;
       }
       const double err = (p.world - truth).norm();
-      std::printf("%+8.3f  %-13s (%.4f, %+.4f, %.4f)  (%.2f, %.2f, %.3f)  %7.3f\n", y, to_string(s), p.world.x(),
-                  p.world.y(), p.world.z(), 1e3 * p.world_sigma.x(), 1e3 * p.world_sigma.y(), 1e3 * p.world_sigma.z(),
-                  1e3 * err);
+      std::printf("%+8.3f  %-13s (%.4f, %+.4f, %.4f)  (%.2f, %.2f, %.3f)  %7.3f\n", y, to_string(s),
+                  p.world.x(), p.world.y(), p.world.z(), 1e3 * p.world_sigma.x(), 1e3 * p.world_sigma.y(),
+                  1e3 * p.world_sigma.z(), 1e3 * err);
       if (s == DepthStrategy::PlaneFit && err > 1e-3) ok = false;
     }
   }

@@ -23,8 +23,8 @@
 
 int main() {
   using namespace stackpick;
-  const CellScene scene;          // the reference cell: 8 stacks of 200 white envelopes
-  const RgbdRenderer renderer;    // the reference camera 1.0 m above the belt
+  const CellScene scene;        // the reference cell: 8 stacks of 200 white envelopes
+  const RgbdRenderer renderer;  // the reference camera 1.0 m above the belt
   const RgbdFrame frame = renderer.render(scene, /*t=*/0.0, /*seed=*/1);
 
   cv::imwrite("color.png", frame.color);
@@ -32,18 +32,22 @@ int main() {
   save_camera_file("camera.yaml", renderer.camera_file());
   std::ofstream("truth.json") << truth_to_json(frame.truth) << "\n";
 
-  std::printf("rendered %dx%d colour + depth at t = %.3f s (exposure %.2f ms, gain %.2f, %d supersampled pixels)\n",
-              frame.color.cols, frame.color.rows, frame.timestamp, 1e3 * frame.exposure.exposure_time_s,
-              frame.exposure.gain, frame.mixed_pixels);
-  std::printf("belt velocity %.4f m/s along +y_W; %zu notches in view:\n", frame.truth.speed, frame.truth.notches.size());
-  std::printf("  notch  pixel (u, v)        world (x, y, z) [m]          trapezoid top/bottom edge u   stack thickness\n");
+  std::printf(
+      "rendered %dx%d colour + depth at t = %.3f s (exposure %.2f ms, gain %.2f, %d supersampled pixels)\n",
+      frame.color.cols, frame.color.rows, frame.timestamp, 1e3 * frame.exposure.exposure_time_s,
+      frame.exposure.gain, frame.mixed_pixels);
+  std::printf("belt velocity %.4f m/s along +y_W; %zu notches in view:\n", frame.truth.speed,
+              frame.truth.notches.size());
+  std::printf(
+      "  notch  pixel (u, v)        world (x, y, z) [m]          trapezoid top/bottom edge u   stack "
+      "thickness\n");
   bool ok = !frame.truth.notches.empty();
   const double z_top = renderer.world_T_camera().translation().z() - scene.line.envelope_height;
   for (std::size_t i = 0; i < frame.truth.notches.size(); ++i) {
     const NotchTruth& n = frame.truth.notches[i];
-    std::printf("  %5d  (%7.2f, %6.2f)   (%.4f, %+.5f, %.4f)   %7.2f / %7.2f            %.6f m\n", n.index, n.pixel.x(),
-                n.pixel.y(), n.world.x(), n.world.y(), n.world.z(), n.face_top_pixel.x(), n.face_bottom_pixel.x(),
-                frame.truth.stacks[i].thickness);
+    std::printf("  %5d  (%7.2f, %6.2f)   (%.4f, %+.5f, %.4f)   %7.2f / %7.2f            %.6f m\n", n.index,
+                n.pixel.x(), n.pixel.y(), n.world.x(), n.world.y(), n.world.z(), n.face_top_pixel.x(),
+                n.face_bottom_pixel.x(), frame.truth.stacks[i].thickness);
     // The notch's top face is ~0.5 px wide: the pixel's radiance is at least a partial
     // envelope, well above the dark belt.
     const int u = static_cast<int>(std::lround(n.pixel.x())), v = static_cast<int>(std::lround(n.pixel.y()));
@@ -59,7 +63,8 @@ int main() {
   std::vector<double> samples;  // a 9×9 patch, holes (0) left out
   for (int dv = -4; dv <= 4; ++dv)
     for (int du = -4; du <= 4; ++du) {
-      const std::uint16_t d = frame.depth.at<std::uint16_t>(v_top + dv, static_cast<int>(std::lround(n0.pixel.x())) + 10 + du);
+      const std::uint16_t d =
+          frame.depth.at<std::uint16_t>(v_top + dv, static_cast<int>(std::lround(n0.pixel.x())) + 10 + du);
       if (d) samples.push_back(d * renderer.depth_sensor().depth_scale);
     }
   std::nth_element(samples.begin(), samples.begin() + static_cast<long>(samples.size() / 2), samples.end());

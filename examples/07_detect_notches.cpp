@@ -29,8 +29,9 @@ int main() {
               result.envelope_box.top_height, result.envelope_box.support_height);
   if (status != DetectionStatus::Ok) return 1;
 
-  std::printf("  notch  pixel (u, v)        world (x, y, z) [m]           truth y [m]   error [mm]   stack [m] "
-              "thick/len/height\n");
+  std::printf(
+      "  notch  pixel (u, v)        world (x, y, z) [m]           truth y [m]   error [mm]   stack [m] "
+      "thick/len/height\n");
   bool ok = result.notches.size() == frame.truth.notches.size();
   for (std::size_t i = 0; i < result.notches.size(); ++i) {
     const Notchd& n = result.notches[i];
@@ -42,8 +43,8 @@ int main() {
       }
     const StackDimensionsd& s = result.stacks[i];
     std::printf("  %5zu  (%7.2f, %6.2f)   (%.4f, %+.5f, %.4f)   %+.5f     %+6.3f       %.4f/%.4f/%.4f%s\n", i,
-                n.pixel.x(), n.pixel.y(), n.world.x(), n.world.y(), n.world.z(), truth_y, 1e3 * best, s.thickness,
-                s.length, s.height, s.truncated ? " (part in view)" : "");
+                n.pixel.x(), n.pixel.y(), n.world.x(), n.world.y(), n.world.z(), truth_y, 1e3 * best,
+                s.thickness, s.length, s.height, s.truncated ? " (part in view)" : "");
     if (!(std::abs(best) <= 1e-3)) ok = false;
   }
   std::printf("%zu of %zu notches found; %s\n", result.notches.size(), frame.truth.notches.size(),

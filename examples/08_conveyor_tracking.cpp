@@ -35,9 +35,9 @@ int main() {
   std::normal_distribution<double> noise(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double phase = kSpacing * u(rng);  // where the notches are at t = 0
-  const double quantum = 0.00156 / 8;       // 1/8 px at ~1.56 mm per px
+  const double quantum = 0.00156 / 8;      // 1/8 px at ~1.56 mm per px
 
-  ConveyorEstimatord estimator;   // defaults: the reference cell
+  ConveyorEstimatord estimator;      // defaults: the reference cell
   ConsecutiveFrameVelocityd thesis;  // the thesis's method, 1-s average
   std::vector<NotchMeasurementd> detections;
   std::vector<int> index;  // which notch each detection is (for the truth check only)
@@ -54,7 +54,8 @@ int main() {
       const Eigen::Vector3d p = truth(k, t, phase);
       if (std::abs(p.y()) > kFovHalf || u(rng) < 0.02) continue;  // out of view, or missed
       NotchMeasurementd m;
-      m.world = Eigen::Vector3d(p.x() + 0.0003 * noise(rng), std::round(p.y() / quantum) * quantum + 0.0003 * noise(rng),
+      m.world = Eigen::Vector3d(p.x() + 0.0003 * noise(rng),
+                                std::round(p.y() / quantum) * quantum + 0.0003 * noise(rng),
                                 p.z() + 0.0013 * noise(rng));
       m.sigma = Eigen::Vector3d(0.0003, 0.0003, 0.0013);
       detections.push_back(m);
@@ -86,7 +87,8 @@ int main() {
   const ConveyorFitResultd& e = *estimator.estimate();
   const double err = std::abs(e.velocity.speed - kSpeed) / kSpeed;
   std::printf("\nafter 3 s: speed %.6f m/s (error %.3f %%), std %.6f m/s, converged after %.2f s\n",
-              e.velocity.speed, 100 * err, e.velocity.speed_std, e.convergence_time ? *e.convergence_time : -1.0);
+              e.velocity.speed, 100 * err, e.velocity.speed_std,
+              e.convergence_time ? *e.convergence_time : -1.0);
   std::printf("velocity (W) = (%+.6f, %+.6f, %+.6f) m/s\n", e.velocity.velocity.x(), e.velocity.velocity.y(),
               e.velocity.velocity.z());
 
@@ -114,7 +116,7 @@ int main() {
                 1000 * p->sigma.y(), real.y(), 1000 * d);
   }
   const bool ok = err < 0.005 && worst < 0.001 && e.converged;
-  std::printf("\n%s: speed error %.3f %% (< 0.5 %%), worst prediction error %.3f mm (< 1 mm)\n", ok ? "PASS" : "FAIL",
-              100 * err, 1000 * worst);
+  std::printf("\n%s: speed error %.3f %% (< 0.5 %%), worst prediction error %.3f mm (< 1 mm)\n",
+              ok ? "PASS" : "FAIL", 100 * err, 1000 * worst);
   return ok ? 0 : 1;
 }

@@ -47,15 +47,15 @@ int main() {
   std::printf("intercept (steps 5-7): %s\n", to_string(plan.status));
   if (plan.status != InterceptStatus::Ok) return 1;
   std::printf("  now %.3f s, t1 = now + t_d = %.3f s\n", plan.now, plan.t1);
-  std::printf("  notch at t1      (%+.4f %+.4f %+.4f) m, 1-sigma %.2f mm\n", plan.notch_at_t1.x(), plan.notch_at_t1.y(),
-              plan.notch_at_t1.z(), plan.predicted_std * 1e3);
+  std::printf("  notch at t1      (%+.4f %+.4f %+.4f) m, 1-sigma %.2f mm\n", plan.notch_at_t1.x(),
+              plan.notch_at_t1.y(), plan.notch_at_t1.z(), plan.predicted_std * 1e3);
   print_pose("hover", plan.hover_move.end);
   print_pose("touchdown", plan.down_move.end);
   std::printf("  hover move %.3f s, then wait %.3f s, down move t_down %.3f s (starts at %.3f s)\n",
               plan.hover_move.duration, plan.wait, plan.down_move.duration, plan.down_start);
 
-  const ServoPland servo = plan_servo_phases(plan.down_move.end, plan.belt_speed, plan.slice_sign, plan.standoff,
-                                             ServoPhaseParamsd{}, env);
+  const ServoPland servo = plan_servo_phases(plan.down_move.end, plan.belt_speed, plan.slice_sign,
+                                             plan.standoff, ServoPhaseParamsd{}, env);
   std::printf("\nservo phases (steps 9-13), twists in frame A and in the base frame:\n");
   std::printf("  %-12s %7s %8s   %-26s %-26s\n", "phase", "start s", "dur s", "v_A (m/s)", "v_base (m/s)");
   for (int i = 0; i < 5; ++i) {
@@ -63,8 +63,9 @@ int main() {
     const Eigen::Vector3d vA = seg.twist.linear();
     const Eigen::Vector3d vB = seg.base_twist().linear();
     std::printf("  %-12s %7.3f %8.3f   (%+.4f %+.4f %+.4f)  (%+.4f %+.4f %+.4f)\n",
-                to_string(static_cast<ServoPhase>(i)), plan.t1 + servo.start_times[static_cast<std::size_t>(i)],
-                seg.duration, vA.x(), vA.y(), vA.z(), vB.x(), vB.y(), vB.z());
+                to_string(static_cast<ServoPhase>(i)),
+                plan.t1 + servo.start_times[static_cast<std::size_t>(i)], seg.duration, vA.x(), vA.y(),
+                vA.z(), vB.x(), vB.y(), vB.z());
   }
   print_pose("after grasp", servo.end_tool);
 
@@ -73,8 +74,8 @@ int main() {
   const TwistSegmentd& probe = servo[ServoPhase::Probe];
   const double gain = (probe.twist.linear().y() - plan.belt_speed) * probe.duration - plan.standoff;
   const double edge_x = servo.end_tool.translation().x();
-  std::printf("\nprobe ends %.2f mm ahead of the moving notch (d_def = 10 mm); jaw edge at x = %.4f m\n", gain * 1e3,
-              edge_x);
+  std::printf("\nprobe ends %.2f mm ahead of the moving notch (d_def = 10 mm); jaw edge at x = %.4f m\n",
+              gain * 1e3, edge_x);
   const bool ok = std::abs(gain - 0.010) < 1e-12 && std::abs(edge_x - 0.80) < 1e-12 && plan.wait > 0.0;
   std::printf("%s\n", ok ? "check passed" : "CHECK FAILED");
   return ok ? 0 : 1;

@@ -17,8 +17,8 @@ int main() {
   BoxFilld fill;  // default InclinedBox
   const InclinedBoxd& box = fill.box();
   const double stack = env.stack_thickness();
-  std::printf("box %.3f x %.3f x %.3f m at %.4f rad, floor centre (%+.3f %+.3f %+.3f) m\n", box.length, box.breadth,
-              box.height, box.inclination, box.origin.x(), box.origin.y(), box.origin.z());
+  std::printf("box %.3f x %.3f x %.3f m at %.4f rad, floor centre (%+.3f %+.3f %+.3f) m\n", box.length,
+              box.breadth, box.height, box.inclination, box.origin.x(), box.origin.y(), box.origin.z());
   std::printf("stack of %d envelopes: %.4f m on the belt, %.4f m packed\n\n", env.envelopes_per_stack, stack,
               fill.packed_length(stack));
 
@@ -31,22 +31,24 @@ int main() {
     const double diff = (thesis - box_point(box, p.a, env.height)).norm();
     ok = ok && diff < 1e-12;
     std::printf("stack %d: a = %.4f m\n", i + 1, p.a);
-    std::printf("  pre-place (%+.4f %+.4f %+.4f) m   place (%+.4f %+.4f %+.4f) m  (b = %.3f m)\n", pre.x(), pre.y(),
-                pre.z(), pl.x(), pl.y(), pl.z(), p.depth_place);
-    std::printf("  Fig 5.3 point at b = h: (%+.4f %+.4f %+.4f) m, |thesis - rigid| = %.1e m\n", thesis.x(), thesis.y(),
-                thesis.z(), diff);
+    std::printf("  pre-place (%+.4f %+.4f %+.4f) m   place (%+.4f %+.4f %+.4f) m  (b = %.3f m)\n", pre.x(),
+                pre.y(), pre.z(), pl.x(), pl.y(), pl.z(), p.depth_place);
+    std::printf("  Fig 5.3 point at b = h: (%+.4f %+.4f %+.4f) m, |thesis - rigid| = %.1e m\n", thesis.x(),
+                thesis.y(), thesis.z(), diff);
     fill.add(stack);
     std::printf("  filled length %.4f m, room left %.4f m\n", fill.filled_length(), fill.room_left());
   }
   const Eigen::Vector3d tool_z = place_rotation(box).col(2);
-  std::printf("\ntool z at place (%+.4f %+.4f %+.4f): tilted %.4f rad from vertical, like the box\n", tool_z.x(),
-              tool_z.y(), tool_z.z(), std::acos(-tool_z.z()));
-  std::printf("box full: %s after %d stacks (%d envelopes); a sixth stack fits: %s\n", fill.full() ? "yes" : "no",
-              fill.stacks(), fill.stacks() * env.envelopes_per_stack, fill.fits(stack) ? "yes" : "no");
+  std::printf("\ntool z at place (%+.4f %+.4f %+.4f): tilted %.4f rad from vertical, like the box\n",
+              tool_z.x(), tool_z.y(), tool_z.z(), std::acos(-tool_z.z()));
+  std::printf("box full: %s after %d stacks (%d envelopes); a sixth stack fits: %s\n",
+              fill.full() ? "yes" : "no", fill.stacks(), fill.stacks() * env.envelopes_per_stack,
+              fill.fits(stack) ? "yes" : "no");
 
   const GripperSizingd g = size_gripper<double>();
-  std::printf("\ngripper (3.1): F = %.2f N, F_n = %.1f N, F_grip = %.1f N, D_min = %.1f mm -> %.0f mm bore\n", g.weight,
-              g.normal_force, g.grip_force, g.min_bore * 1e3, g.standard_bore ? *g.standard_bore * 1e3 : 0.0);
+  std::printf("\ngripper (3.1): F = %.2f N, F_n = %.1f N, F_grip = %.1f N, D_min = %.1f mm -> %.0f mm bore\n",
+              g.weight, g.normal_force, g.grip_force, g.min_bore * 1e3,
+              g.standard_bore ? *g.standard_bore * 1e3 : 0.0);
 
   ok = ok && fill.stacks() == 5 && fill.full() && std::abs(fill.filled_length() - 0.568) < 1e-9 &&
        g.standard_bore && std::abs(*g.standard_bore - 0.016) < 1e-12;

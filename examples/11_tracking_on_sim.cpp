@@ -51,10 +51,11 @@ struct Agg {
 };
 
 void print_stopped(std::uint64_t seed, const st::Checkpoint& c) {
-  std::printf("  seed %llu, %.0f s: speed %.2e +- %.2e m/s, moving %-3s | along belt %+.2e +- %.2e (%+.1f sigma) | "
-              "vertical %+.2e +- %.2e (%+.1f sigma) | thesis |v| %.2e\n",
-              static_cast<unsigned long long>(seed), c.time, c.speed, c.speed_std, c.moving ? "yes" : "no", c.vy,
-              c.vy_std, c.vy / c.vy_std, c.vz, c.vz_std, c.vz / c.vz_std, c.thesis_rel);
+  std::printf(
+      "  seed %llu, %.0f s: speed %.2e +- %.2e m/s, moving %-3s | along belt %+.2e +- %.2e (%+.1f sigma) | "
+      "vertical %+.2e +- %.2e (%+.1f sigma) | thesis |v| %.2e\n",
+      static_cast<unsigned long long>(seed), c.time, c.speed, c.speed_std, c.moving ? "yes" : "no", c.vy,
+      c.vy_std, c.vy / c.vy_std, c.vz, c.vz_std, c.vz / c.vz_std, c.thesis_rel);
 }
 
 // One table row: mean / worst over the seeds.
@@ -78,9 +79,10 @@ bool row(const char* label, st::Scenario s, const std::uint64_t* seeds, int n_se
     bias.add(1e3 * std::abs(r.det_bias));
     sd.add(1e3 * r.det_std);
   }
-  std::printf("| %s | %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.2f (%.1f) | %.3f / %.3f |\n",
-              label, s.speed, o1.mean, o1.worst, o3.mean, o3.worst, t1.mean, t1.worst, t3.mean, t3.worst, pred.worst,
-              pz.worst, bias.mean, sd.mean);
+  std::printf(
+      "| %s | %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.3f / %.3f | %.2f (%.1f) | %.3f / %.3f |\n",
+      label, s.speed, o1.mean, o1.worst, o3.mean, o3.worst, t1.mean, t1.worst, t3.mean, t3.worst, pred.worst,
+      pz.worst, bias.mean, sd.mean);
   std::fflush(stdout);
   return ok;
 }
@@ -88,12 +90,14 @@ bool row(const char* label, st::Scenario s, const std::uint64_t* seeds, int n_se
 int run_all() {
   const double speeds[] = {0.014, 0.017, 0.019, 0.022, 0.024};
   const std::uint64_t seeds[] = {1, 2, 3, 4};
-  std::printf("Speed error |v - v_true| / v_true in %%, mean / worst over 4 seeds (a seed-dependent notch phase);\n"
-              "prediction: worst horizontal error of any confirmed notch predicted 2 s ahead from 1 s and from 3 s\n"
-              "of frames (worst error / predicted sigma in brackets), against the notch's true position then;\n"
-              "detector: its along-belt error per detection, |bias| / std.\n\n");
-  std::printf("| lens | belt (m/s) | ours 1 s | ours 3 s | thesis 1 s | thesis 3 s (1-s avg) | "
-              "prediction 2 s ahead, worst (mm) | detector along-belt error: bias / std (mm) |\n");
+  std::printf(
+      "Speed error |v - v_true| / v_true in %%, mean / worst over 4 seeds (a seed-dependent notch phase);\n"
+      "prediction: worst horizontal error of any confirmed notch predicted 2 s ahead from 1 s and from 3 s\n"
+      "of frames (worst error / predicted sigma in brackets), against the notch's true position then;\n"
+      "detector: its along-belt error per detection, |bias| / std.\n\n");
+  std::printf(
+      "| lens | belt (m/s) | ours 1 s | ours 3 s | thesis 1 s | thesis 3 s (1-s avg) | "
+      "prediction 2 s ahead, worst (mm) | detector along-belt error: bias / std (mm) |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   bool ok = true;
   for (bool distortion : {false, true})
@@ -142,17 +146,20 @@ int main(int argc, char** argv) {
   s.speed = 0.019;
   const st::Trial r = run(s, {1.0, 3.0});
   bool ok = r.checkpoints.size() == 2;
-  std::printf("belt %.3f m/s, 30 fps, D455-like depth noise, HardwareNotchDetector on every frame\n", s.speed);
+  std::printf("belt %.3f m/s, 30 fps, D455-like depth noise, HardwareNotchDetector on every frame\n",
+              s.speed);
   std::printf("detections %d (missed %d, false %d); detector along-belt error %+.3f mm bias, %.3f mm std\n",
               r.detections, r.missed, r.false_detections, 1e3 * r.det_bias, 1e3 * r.det_std);
-  std::printf("  after   ours: speed (m/s)      error   target | thesis 1-s avg error | prediction 2 s ahead\n");
+  std::printf(
+      "  after   ours: speed (m/s)      error   target | thesis 1-s avg error | prediction 2 s ahead\n");
   for (const st::Checkpoint& c : r.checkpoints) {
     const double target = c.time < 2 ? 0.005 : 0.002;
     const bool row_ok = c.has_ours && c.ours_rel <= target && c.pred_err <= 1e-3 && c.predictions > 0;
     ok = ok && row_ok;
-    std::printf("  %.0f s    %.6f +- %.6f   %.3f %%  %.1f %%  |  %.3f %%             | worst %.3f mm of %d  %s\n",
-                c.time, c.speed, c.speed_std, 100 * c.ours_rel, 100 * target, 100 * c.thesis_rel, 1e3 * c.pred_err,
-                c.predictions, row_ok ? "ok" : "MISSED");
+    std::printf(
+        "  %.0f s    %.6f +- %.6f   %.3f %%  %.1f %%  |  %.3f %%             | worst %.3f mm of %d  %s\n",
+        c.time, c.speed, c.speed_std, 100 * c.ours_rel, 100 * target, 100 * c.thesis_rel, 1e3 * c.pred_err,
+        c.predictions, row_ok ? "ok" : "MISSED");
   }
   st::Scenario stopped;
   stopped.speed = 0.0;

@@ -44,9 +44,10 @@ class RecordingReporter : public benchmark::ConsoleReporter {
       // CPU time, not wall time: on a shared machine wall time also counts the time the
       // process waited for a core, which skews ratios between benchmarks run minutes apart.
       const double ns = run.GetAdjustedCPUTime();  // in the run's time unit
-      const double scale = run.time_unit == benchmark::kMicrosecond ? 1e3
+      const double scale = run.time_unit == benchmark::kMicrosecond   ? 1e3
                            : run.time_unit == benchmark::kMillisecond ? 1e6
-                           : run.time_unit == benchmark::kSecond ? 1e9 : 1.0;
+                           : run.time_unit == benchmark::kSecond      ? 1e9
+                                                                      : 1.0;
       times[name] = ns * scale;
     }
     ConsoleReporter::ReportRuns(runs);
@@ -74,7 +75,8 @@ inline int run_main(int argc, char** argv) {
       std::printf("\nratios (time of the first / time of the second; > 1 means the second is faster):\n");
       header = true;
     }
-    std::printf("RATIO  %-52s %8.2fx   (%s / %s)\n", r.label.c_str(), *a / *b, r.slower.c_str(), r.faster.c_str());
+    std::printf("RATIO  %-52s %8.2fx   (%s / %s)\n", r.label.c_str(), *a / *b, r.slower.c_str(),
+                r.faster.c_str());
   }
   benchmark::Shutdown();
   return 0;
@@ -85,7 +87,7 @@ inline int run_main(int argc, char** argv) {
 #define STACKPICK_BENCH_CAT2(a, b) a##b
 #define STACKPICK_BENCH_CAT(a, b) STACKPICK_BENCH_CAT2(a, b)
 /// Declares a ratio to print after the run: time(numerator) / time(denominator).
-#define STACKPICK_BENCH_RATIO(label, numerator, denominator)                     \
+#define STACKPICK_BENCH_RATIO(label, numerator, denominator)                                 \
   static ::stackpick::bench::RatioRegistrar STACKPICK_BENCH_CAT(stackpick_ratio_, __LINE__)( \
       label, numerator, denominator)
 /// The benchmark executable's main().

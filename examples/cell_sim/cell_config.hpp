@@ -26,8 +26,8 @@ struct Config {
   double perception_window = 1.0;  ///< s of frames rendered and processed before each pick
   /// m, y_W of the line's leading face at the end of the perception window (seeded ± jitter).
   double spawn_y = -0.25;
-  double spawn_jitter = 0.03;      ///< m
-  int line_stacks = 3;             ///< complete stacks put on the belt per attempt (the thesis's runs)
+  double spawn_jitter = 0.03;  ///< m
+  int line_stacks = 3;         ///< complete stacks put on the belt per attempt (the thesis's runs)
   // --- robot -------------------------------------------------------------------
   double servo_rate = 500.0;       ///< Hz, servo loop and trajectory sampling (UR10 controller rate class)
   double tool_length = 0.25;       ///< m, flange to the fixed jaw's tip along flange z (ours)
@@ -37,18 +37,18 @@ struct Config {
   /// rad/s², joint acceleration limit of the thesis-timed moves (ours: UR's movej default
   /// is 1.4; the UR10 tolerates far more, we use a moderate 3).
   double joint_acceleration = 3.0;
-  double via_radius = 0.35;        ///< m, transfer lines closer than this to the base axis go through a via point
+  double via_radius = 0.35;  ///< m, transfer lines closer than this to the base axis go through a via point
   /// m, a stack may exceed the room left in the box by this much (InclinedBox::fit_tolerance,
   /// library default 1 mm). Ours: 4 mm, the accumulated perception error of five measured
   /// stack lengths (≈ 0.8 mm each); with 1 mm an unbiased-but-noisy measurement refuses the
   /// fifth stack of an exactly full box half of the time.
   double box_fit_tolerance = 0.004;
   // --- judging (docs/cell-sim.md "Judging a pick") ---------------------------------
-  double min_deformation = 0.004;  ///< m, gap the probe must open for the slice (jaw 2 mm + 2 mm margin)
-  double max_deformation = 0.020;  ///< m, beyond this the notch envelope creases (2·d_def)
-  double max_drift = 0.003;        ///< m, relative jaw–belt along-belt drift allowed while in the gap
+  double min_deformation = 0.004;    ///< m, gap the probe must open for the slice (jaw 2 mm + 2 mm margin)
+  double max_deformation = 0.020;    ///< m, beyond this the notch envelope creases (2·d_def)
+  double max_drift = 0.003;          ///< m, relative jaw–belt along-belt drift allowed while in the gap
   double min_notch_overlap = 0.005;  ///< m, the jaw's leading edge at least this far into the protrusion
-  double max_into_line = 0.002;    ///< m, the jaw's leading edge at most this far over the line's near face
+  double max_into_line = 0.002;      ///< m, the jaw's leading edge at most this far over the line's near face
   // --- fast table (free-space moves at the joint limits) --------------------------
   bool fast_table = true;
   /// s, t_d when moves are fast: the blended hover movej + descent (0.84–0.86 s from
@@ -131,7 +131,8 @@ inline void validate(const Config& c, const std::string& file = "config") {
   if (c.speeds.empty()) fail(file, "speeds", "needs at least one speed");
   for (double v : c.speeds)
     if (!(v > 0.002 && v < 0.2)) fail(file, "speeds", "each must be in (0.002, 0.2) m/s");
-  if (c.gripper_close_min > c.gripper_close_max) fail(file, "gripper_close_min", "must be <= gripper_close_max");
+  if (c.gripper_close_min > c.gripper_close_max)
+    fail(file, "gripper_close_min", "must be <= gripper_close_max");
   if (c.min_deformation >= c.max_deformation) fail(file, "min_deformation", "must be < max_deformation");
   if (c.perception_window * c.fps < 5) fail(file, "perception_window", "needs at least 5 frames at fps");
 }
@@ -160,7 +161,8 @@ inline void load_config(const std::string& file, Config& c) {
       c.max_attempts = count(n, file, k);
     } else if (k == "line_stacks") {
       c.line_stacks = count(n, file, k);
-    } else if (k == "fast_table" || k == "fast_place_at_limits" || k == "fast_joint_space" || k == "fast_blend") {
+    } else if (k == "fast_table" || k == "fast_place_at_limits" || k == "fast_joint_space" ||
+               k == "fast_blend") {
       if (!n.isInt() || (n.operator int() != 0 && n.operator int() != 1)) fail(file, k, "must be 0 or 1");
       (k == "fast_table"             ? c.fast_table
        : k == "fast_place_at_limits" ? c.fast_place_at_limits
@@ -170,8 +172,10 @@ inline void load_config(const std::string& file, Config& c) {
       c.fast_start_position.clear();
       if (!n.isSeq()) fail(file, k, "must be a list [x, y, z] (m) or []");
       for (const cv::FileNode& e : n) c.fast_start_position.push_back(real(e, file, k));
-      if (!c.fast_start_position.empty() && c.fast_start_position.size() != 3) fail(file, k, "must be [x, y, z] (m) or []");
-    } else if (k == "fast_blend_lift_radius" || k == "fast_blend_box_radius" || k == "fast_blend_hover_radius") {
+      if (!c.fast_start_position.empty() && c.fast_start_position.size() != 3)
+        fail(file, k, "must be [x, y, z] (m) or []");
+    } else if (k == "fast_blend_lift_radius" || k == "fast_blend_box_radius" ||
+               k == "fast_blend_hover_radius") {
       const double v = real(n, file, k);
       if (v < 0) fail(file, k, "must be >= 0");
       (k == "fast_blend_lift_radius"  ? c.fast_blend_lift_radius
@@ -183,31 +187,57 @@ inline void load_config(const std::string& file, Config& c) {
       c.fast_zigzag_margin = v;
     } else {
       double* d = nullptr;
-      if (k == "fps") d = &c.fps;
-      else if (k == "perception_window") d = &c.perception_window;
-      else if (k == "spawn_y") { c.spawn_y = real(n, file, k); continue; }
-      else if (k == "spawn_jitter") d = &c.spawn_jitter;
-      else if (k == "servo_rate") d = &c.servo_rate;
-      else if (k == "tool_length") d = &c.tool_length;
-      else if (k == "gripper_close_min") d = &c.gripper_close_min;
-      else if (k == "gripper_close_max") d = &c.gripper_close_max;
-      else if (k == "gripper_open_time") d = &c.gripper_open_time;
-      else if (k == "joint_acceleration") d = &c.joint_acceleration;
-      else if (k == "fast_joint_acceleration") d = &c.fast_joint_acceleration;
-      else if (k == "via_radius") d = &c.via_radius;
-      else if (k == "box_fit_tolerance") d = &c.box_fit_tolerance;
-      else if (k == "fast_linear_acceleration") d = &c.fast_linear_acceleration;
-      else if (k == "min_deformation") d = &c.min_deformation;
-      else if (k == "max_deformation") d = &c.max_deformation;
-      else if (k == "max_drift") d = &c.max_drift;
-      else if (k == "min_notch_overlap") d = &c.min_notch_overlap;
-      else if (k == "max_into_line") d = &c.max_into_line;
-      else if (k == "fast_lead_time") d = &c.fast_lead_time;
-      else if (k == "fast_hover_speed") d = &c.fast_hover_speed;
-      else if (k == "fast_hover_min_time") d = &c.fast_hover_min_time;
-      else if (k == "fast_down_time") d = &c.fast_down_time;
-      else if (k == "fast_place_speed") d = &c.fast_place_speed;
-      else fail(file, k, "unknown key");
+      if (k == "fps")
+        d = &c.fps;
+      else if (k == "perception_window")
+        d = &c.perception_window;
+      else if (k == "spawn_y") {
+        c.spawn_y = real(n, file, k);
+        continue;
+      } else if (k == "spawn_jitter")
+        d = &c.spawn_jitter;
+      else if (k == "servo_rate")
+        d = &c.servo_rate;
+      else if (k == "tool_length")
+        d = &c.tool_length;
+      else if (k == "gripper_close_min")
+        d = &c.gripper_close_min;
+      else if (k == "gripper_close_max")
+        d = &c.gripper_close_max;
+      else if (k == "gripper_open_time")
+        d = &c.gripper_open_time;
+      else if (k == "joint_acceleration")
+        d = &c.joint_acceleration;
+      else if (k == "fast_joint_acceleration")
+        d = &c.fast_joint_acceleration;
+      else if (k == "via_radius")
+        d = &c.via_radius;
+      else if (k == "box_fit_tolerance")
+        d = &c.box_fit_tolerance;
+      else if (k == "fast_linear_acceleration")
+        d = &c.fast_linear_acceleration;
+      else if (k == "min_deformation")
+        d = &c.min_deformation;
+      else if (k == "max_deformation")
+        d = &c.max_deformation;
+      else if (k == "max_drift")
+        d = &c.max_drift;
+      else if (k == "min_notch_overlap")
+        d = &c.min_notch_overlap;
+      else if (k == "max_into_line")
+        d = &c.max_into_line;
+      else if (k == "fast_lead_time")
+        d = &c.fast_lead_time;
+      else if (k == "fast_hover_speed")
+        d = &c.fast_hover_speed;
+      else if (k == "fast_hover_min_time")
+        d = &c.fast_hover_min_time;
+      else if (k == "fast_down_time")
+        d = &c.fast_down_time;
+      else if (k == "fast_place_speed")
+        d = &c.fast_place_speed;
+      else
+        fail(file, k, "unknown key");
       *d = positive(n, file, k);
     }
   }

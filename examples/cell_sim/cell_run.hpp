@@ -47,7 +47,9 @@ enum class Timing {
   Thesis,  ///< the cycle's move durations (distance / 0.25 m/s), joint limits enforced
   Fast,    ///< free-space moves as fast as the UR10's joint velocity and acceleration limits allow
 };
-inline const char* to_string(Timing t) { return t == Timing::Thesis ? "thesis timing" : "joint-limit timing"; }
+inline const char* to_string(Timing t) {
+  return t == Timing::Thesis ? "thesis timing" : "joint-limit timing";
+}
 
 /// One pick attempt (a cycle of Algorithm 1, or a failed one that is re-run).
 struct Attempt {
@@ -55,17 +57,17 @@ struct Attempt {
   bool success = false;
   std::string failure;  ///< empty on success: "notch probing: ...", "stack slicing: ..."
   double t_plan = 0, t_pick_end = 0, t_place_end = 0;
-  double wait_for_stack = 0;    ///< s from arriving at P_start to the plan (perception)
+  double wait_for_stack = 0;  ///< s from arriving at P_start to the plan (perception)
   double pick_time = 0, place_time = 0;
   double notch_error_along = 0, notch_error_across = 0, notch_error = 0;  ///< m, estimate − truth
   double speed_est = 0, speed_true = 0;
   double thickness_measured = 0, thickness_true = 0;
-  double touchdown_gap = 0;     ///< m, notch rear face − gripping face at touchdown (> 0: behind)
-  double edge_into_line = 0;    ///< m, jaw leading edge − line near face at touchdown (< 0: on the notch)
-  double deformation = 0;       ///< m, face ahead of the undeformed rear face at the end of probing
-  double drift = 0;             ///< m, largest relative jaw–belt drift while in the gap
-  double box_error = 0;         ///< m, booked − true filled length after placing (cumulative)
-  double gap_error = 0;         ///< m, this stack's booked − true packed length (the gap to the previous one)
+  double touchdown_gap = 0;   ///< m, notch rear face − gripping face at touchdown (> 0: behind)
+  double edge_into_line = 0;  ///< m, jaw leading edge − line near face at touchdown (< 0: on the notch)
+  double deformation = 0;     ///< m, face ahead of the undeformed rear face at the end of probing
+  double drift = 0;           ///< m, largest relative jaw–belt drift while in the gap
+  double box_error = 0;       ///< m, booked − true filled length after placing (cumulative)
+  double gap_error = 0;       ///< m, this stack's booked − true packed length (the gap to the previous one)
   std::array<double, 21> state_time{};  ///< s spent executing each CycleState's commands
   /// s, per CycleState: the moves' velocity-only bound max_i |Δq_i| / v_max,i (what they
   /// would take at infinite joint acceleration along the best path)
@@ -88,23 +90,24 @@ struct RunResult {
   Timing timing = Timing::Thesis;
   std::vector<Attempt> attempts;
   int placed = 0;
-  bool finished = false;      ///< the box holds stacks_per_box stacks
-  std::string fault;          ///< why the run stopped early (empty when finished)
-  double sim_time = 0;        ///< s of simulated time
-  std::vector<Sample> trace;  ///< 50 Hz robot trace of the first attempt
+  bool finished = false;                 ///< the box holds stacks_per_box stacks
+  std::string fault;                     ///< why the run stopped early (empty when finished)
+  double sim_time = 0;                   ///< s of simulated time
+  std::vector<Sample> trace;             ///< 50 Hz robot trace of the first attempt
   std::vector<VelocitySample> velocity;  ///< estimator output per frame, all attempts
-  cv::Mat overlay;            ///< the first perception frame, annotated
-  int frames = 0;             ///< rendered frames
+  cv::Mat overlay;                       ///< the first perception frame, annotated
+  int frames = 0;                        ///< rendered frames
   int placed_so_far = 0;
-  int joint_moves = 0;        ///< moves that fell back to joint space (the line met a singularity or left the limits)
-  int via_moves = 0;          ///< transfers split at a via point beside the base column
+  int joint_moves =
+      0;              ///< moves that fell back to joint space (the line met a singularity or left the limits)
+  int via_moves = 0;  ///< transfers split at a via point beside the base column
   double max_joint_speed_ratio = 0;
   double max_joint_accel_ratio = 0;  ///< largest |q̈_i| / joint_acceleration of the moves
-  double joint_sweep_dip = 0;  ///< m, deepest dip of the tool below the lower end of a joint-space move
-  int blends = 0;              ///< blended sequences executed (Config::fast_blend)
-  int blended_waypoints = 0;   ///< waypoints passed without stopping
-  double blend_saved = 0;      ///< s, total time the blends saved against stopping at their waypoints
-  double max_blend_distance = 0;  ///< m, farthest the tool came from a waypoint while blending
+  double joint_sweep_dip = 0;        ///< m, deepest dip of the tool below the lower end of a joint-space move
+  int blends = 0;                    ///< blended sequences executed (Config::fast_blend)
+  int blended_waypoints = 0;         ///< waypoints passed without stopping
+  double blend_saved = 0;            ///< s, total time the blends saved against stopping at their waypoints
+  double max_blend_distance = 0;     ///< m, farthest the tool came from a waypoint while blending
 };
 
 /// The simulated cell for one run.
@@ -128,7 +131,8 @@ class CellRun {
     ik_.set_tool(flange_T_tool);
     servo_.emplace(chain_);
     transfer_.sample_period = 1.0 / cfg.servo_rate;
-    transfer_.joint_acceleration = timing == Timing::Fast ? cfg.fast_joint_acceleration : cfg.joint_acceleration;
+    transfer_.joint_acceleration =
+        timing == Timing::Fast ? cfg.fast_joint_acceleration : cfg.joint_acceleration;
     transfer_.via_radius = cfg.via_radius;
     scene_.belt.speed = speed;
     result_.speed = speed;
@@ -148,8 +152,8 @@ class CellRun {
       // faster Cartesian ramp than the thesis-timed moves' 0.5 m/s²
       transfer_.cartesian.linear_acceleration = cfg.fast_linear_acceleration;
       if (cfg.fast_start_position.size() == 3)
-        params_.start_pose.translation() =
-            Eigen::Vector3d(cfg.fast_start_position[0], cfg.fast_start_position[1], cfg.fast_start_position[2]);
+        params_.start_pose.translation() = Eigen::Vector3d(
+            cfg.fast_start_position[0], cfg.fast_start_position[1], cfg.fast_start_position[2]);
     }
     const JointVector nominal = (JointVector() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
     const auto q0 = ik_.nearest(params_.start_pose, nominal);
@@ -176,22 +180,26 @@ class CellRun {
       const CycleOutputd out = cycle.step(CycleInputd{t_in, perception, robot});
       const CycleCommandd& cmd = out.command;
       if (verbose_)
-        std::fprintf(stderr, "  wall=%8.3f t=%8.3f state=%d event=%d cmd=%u type=%d intercept=%s\n", std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(), t_, int(out.state),
-                     int(out.event), cmd.id, int(cmd.type), to_string(out.intercept));
+        std::fprintf(
+            stderr, "  wall=%8.3f t=%8.3f state=%d event=%d cmd=%u type=%d intercept=%s\n",
+            std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(), t_,
+            int(out.state), int(out.event), cmd.id, int(cmd.type), to_string(out.intercept));
       if (out.event == CycleEvent::Planned) {
         cur = Attempt();
         cur.index = static_cast<int>(result_.attempts.size());
         cur.t_plan = t_;
-        cur.wait_for_stack = std::max(0.0, t_ - t_at_start);  // a blended arrival: t_at_start is a sum of times
+        cur.wait_for_stack =
+            std::max(0.0, t_ - t_at_start);  // a blended arrival: t_at_start is a sum of times
         fill_perception_errors(cur, cycle.intercept_plan());
         have_attempt = true;
         refusals = 0;
         track_ = cur.index == 0;
       } else if (out.event == CycleEvent::Late) {
-        have_attempt = false;  // abandoned before touching anything: re-planned, not a failed pick
+        have_attempt = false;     // abandoned before touching anything: re-planned, not a failed pick
         if (++late_in_row > 3) {  // t_d too short for this P_start: every plan would be late
-          result_.fault = "the hover move cannot reach the touchdown by t1 (four late hover moves in a row): raise "
-                          "fast_lead_time";
+          result_.fault =
+              "the hover move cannot reach the touchdown by t1 (four late hover moves in a row): raise "
+              "fast_lead_time";
           break;
         }
       } else if (out.event == CycleEvent::InterceptRefused || out.event == CycleEvent::NoStack) {
@@ -208,11 +216,12 @@ class CellRun {
         // Every line on the belt has the same stacks: the next one will not fit either.
         char buf[200];
         const auto& fill = cycle.box_fill();
-        std::snprintf(buf, sizeof buf,
-                      "box: the next stack (measured %.1f mm, packed %.1f mm) does not fit the %.1f mm left; the "
-                      "booked fill is %.1f mm over the truth",
-                      1e3 * *perception.stack_thickness, 1e3 * fill.packed_length(*perception.stack_thickness),
-                      1e3 * fill.room_left(), 1e3 * (booked_ - true_filled_));
+        std::snprintf(
+            buf, sizeof buf,
+            "box: the next stack (measured %.1f mm, packed %.1f mm) does not fit the %.1f mm left; the "
+            "booked fill is %.1f mm over the truth",
+            1e3 * *perception.stack_thickness, 1e3 * fill.packed_length(*perception.stack_thickness),
+            1e3 * fill.room_left(), 1e3 * (booked_ - true_filled_));
         result_.fault = buf;
         break;
       } else if (out.event == CycleEvent::StackPlaced) {
@@ -222,12 +231,14 @@ class CellRun {
         cur.box_error = booked_ - true_filled_;
         // the gap this stack leaves to the next one: its booked minus its true packed length
         // (not the change of the booked fill, which BoxFill clamps at the box length)
-        cur.gap_error = cycle.box_fill().packed_length(cur.thickness_measured) - cycle.box_fill().packed_length(truth_thickness_);
+        cur.gap_error = cycle.box_fill().packed_length(cur.thickness_measured) -
+                        cycle.box_fill().packed_length(truth_thickness_);
       } else if (out.event == CycleEvent::PickFailed || out.event == CycleEvent::RetriesExhausted) {
         // the failure is recorded where it was judged
       }
       if (out.state == CycleState::Finished || out.state == CycleState::Fault) {
-        if (out.state == CycleState::Fault && result_.fault.empty()) result_.fault = "three failed picks in a row";
+        if (out.state == CycleState::Fault && result_.fault.empty())
+          result_.fault = "three failed picks in a row";
         if (have_attempt && !cur.success) finish_attempt(cur);  // the failure that exhausted the retries
         break;
       }
@@ -246,7 +257,8 @@ class CellRun {
         continue;
       }
       if (cmd.type == CommandType::Wait) {
-        if (have_attempt) cur.state_time[static_cast<std::size_t>(out.state)] += std::max(0.0, cmd.wait_until - t_);
+        if (have_attempt)
+          cur.state_time[static_cast<std::size_t>(out.state)] += std::max(0.0, cmd.wait_until - t_);
         t_ = std::max(t_, cmd.wait_until);
         executed = cmd.id;
         continue;
@@ -266,8 +278,9 @@ class CellRun {
           const PendingLeg leg = pending_.front();
           pending_.erase(pending_.begin());
           if (leg.state != st || !leg.goal.isApprox(cmd.move.end, 1e-9)) {
-            result_.fault = std::string("motion: the blended move's lookahead does not match the command in state ") +
-                            to_string(st);
+            result_.fault =
+                std::string("motion: the blended move's lookahead does not match the command in state ") +
+                to_string(st);
             break;
           }
           moved = true;
@@ -282,10 +295,11 @@ class CellRun {
           std::vector<CycleState> states;
           double t_end = -1;  // s, when the sequence must end (the hover sequence: t1)
           if (timing_ == Timing::Fast && cfg_.fast_blend && st == CycleState::Lifting) {
-            const PlacePosesd next = cycle.box_fill().next_place(cycle.params().envelope, cycle.params().place);
-            const double place_time =
-                std::max(params_.min_move_time, (next.place.translation() - next.pre_place.translation()).norm() /
-                                                    params_.place_speed);
+            const PlacePosesd next =
+                cycle.box_fill().next_place(cycle.params().envelope, cycle.params().place);
+            const double place_time = std::max(
+                params_.min_move_time,
+                (next.place.translation() - next.pre_place.translation()).norm() / params_.place_speed);
             seq = {make_step(st, cmd.move.end, cmd.move.duration, cfg_.fast_blend_lift_radius),
                    make_step(CycleState::MovingToPrePlace, next.pre_place, 0.0, cfg_.fast_blend_box_radius),
                    make_step(CycleState::MovingToPlace, next.place, place_time, 0.0)};
@@ -310,7 +324,8 @@ class CellRun {
             if (leg.handover >= 0 && t_end >= 0) {  // the hover sequence: it held at P_start until leg.start
               const double slack = std::max(leg.start - t_before, 0.0);
               t_leg_begin = t_before + slack;
-              if (have_attempt) cur.state_time[static_cast<std::size_t>(CycleState::WaitingToDescend)] += slack;
+              if (have_attempt)
+                cur.state_time[static_cast<std::size_t>(CycleState::WaitingToDescend)] += slack;
               t_report_ = cycle.intercept_plan().down_start;
             }
           }
@@ -394,7 +409,9 @@ class CellRun {
     const double y_lead = leading_face_y(scene_, t);
     return y_lead - L.envelopes_per_stack * L.envelope_thickness + L.envelope_thickness / 2;
   }
-  double notch_x() const { return scene_.line.center_x - scene_.line.envelope_width / 2 - scene_.line.l_notch / 2; }
+  double notch_x() const {
+    return scene_.line.center_x - scene_.line.envelope_width / 2 - scene_.line.l_notch / 2;
+  }
   double line_near_x() const { return scene_.line.center_x - scene_.line.envelope_width / 2; }
 
   // ---------------------------------------------------------------------------
@@ -408,7 +425,8 @@ class CellRun {
     std::uint32_t track0 = 0;  // 0: no track for notch 0
     for (int k = 0; k < n; ++k) {
       const double tk = t0 + k / cfg_.fps;
-      renderer_.render(scene_, tk, seed_ * 1000003u + static_cast<std::uint64_t>(result_.frames) + 1u, frame_);
+      renderer_.render(scene_, tk, seed_ * 1000003u + static_cast<std::uint64_t>(result_.frames) + 1u,
+                       frame_);
       ++result_.frames;
       detector_.detect(frame_.color, frame_.depth, det_);
       meas.clear();
@@ -421,18 +439,23 @@ class CellRun {
       if (!det_.stacks.empty() && !det_.stacks[0].truncated && det_.leading_end_visible)
         thickness.push_back(det_.stacks[0].thickness);
       if (verbose_ && !det_.stacks.empty())
-        std::fprintf(stderr, "    frame %.3f: %zu notches, stack0 %.4f m%s, leading end %.4f (truth %.4f), notch0 y %.4f (truth %.4f)\n", tk,
-                     det_.notches.size(), det_.stacks[0].thickness, det_.stacks[0].truncated ? " truncated" : "",
-                     det_.leading_end_y, leading_face_y(scene_, tk), det_.notches.empty() ? 0.0 : det_.notches[0].world.y(), notch_y(tk));
+        std::fprintf(stderr,
+                     "    frame %.3f: %zu notches, stack0 %.4f m%s, leading end %.4f (truth %.4f), notch0 y "
+                     "%.4f (truth %.4f)\n",
+                     tk, det_.notches.size(), det_.stacks[0].thickness,
+                     det_.stacks[0].truncated ? " truncated" : "", det_.leading_end_y,
+                     leading_face_y(scene_, tk), det_.notches.empty() ? 0.0 : det_.notches[0].world.y(),
+                     notch_y(tk));
       track0 = 0;
       if (!det_.notches.empty()) {
         const auto& tr = estimator_.tracker();
         for (std::size_t i = 0; i < tr.association_count(); ++i)
-          if (tr.associations()[i].measurement.world.isApprox(det_.notches[0].world, 1e-12)) track0 = tr.associations()[i].track_id;
+          if (tr.associations()[i].measurement.world.isApprox(det_.notches[0].world, 1e-12))
+            track0 = tr.associations()[i].track_id;
       }
-      if (const auto& e = estimator_.estimate()) result_.velocity.push_back({tk, e->velocity.speed, scene_.belt.speed});
+      if (const auto& e = estimator_.estimate())
+        result_.velocity.push_back({tk, e->velocity.speed, scene_.belt.speed});
       if (result_.overlay.empty()) draw_overlay();
-
     }
     t_ = std::max(t_, t_view_end_);
     truth_thickness_ = scene_.line.envelopes_per_stack * scene_.line.envelope_thickness;
@@ -468,7 +491,8 @@ class CellRun {
 
   void draw_overlay() {
     cv::Mat img = frame_.color.clone();
-    for (const auto& r : det_.stack_pixel_boxes) cv::rectangle(img, cv::Rect(r[0], r[1], r[2], r[3]), cv::Scalar(0, 255, 0), 2);
+    for (const auto& r : det_.stack_pixel_boxes)
+      cv::rectangle(img, cv::Rect(r[0], r[1], r[2], r[3]), cv::Scalar(0, 255, 0), 2);
     for (const auto& n : frame_.truth.notches) {
       const cv::Point p(int(std::lround(n.pixel.x())), int(std::lround(n.pixel.y())));
       cv::drawMarker(img, p, cv::Scalar(0, 0, 255), cv::MARKER_CROSS, 14, 2);
@@ -478,7 +502,8 @@ class CellRun {
       cv::circle(img, p, 12, cv::Scalar(0, 255, 255), 2);
     }
     char buf[160];
-    std::snprintf(buf, sizeof buf, "belt %.3f m/s  t = %.3f s  detected (yellow circles): %zu  truth (red crosses): %zu",
+    std::snprintf(buf, sizeof buf,
+                  "belt %.3f m/s  t = %.3f s  detected (yellow circles): %zu  truth (red crosses): %zu",
                   scene_.belt.speed, frame_.timestamp, det_.notches.size(), frame_.truth.notches.size());
     cv::putText(img, buf, {20, 40}, cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(255, 255, 255), 2);
     result_.overlay = img;
@@ -494,7 +519,8 @@ class CellRun {
                             st == CycleState::LeavingBox || st == CycleState::RecoveringLift;
     const bool fast = timing_ == Timing::Fast;
     // the move into the box stays a line (between the walls and the last stack), only timed faster
-    const bool at_limits = fast && (free_space || (st == CycleState::MovingToPlace && cfg_.fast_place_at_limits));
+    const bool at_limits =
+        fast && (free_space || (st == CycleState::MovingToPlace && cfg_.fast_place_at_limits));
     // moves between the stacks, out of the belt and in the box must stay straight
     const bool straight = st == CycleState::Descending || st == CycleState::Lifting ||
                           st == CycleState::MovingToPlace || st == CycleState::LeavingBox ||
@@ -517,7 +543,8 @@ class CellRun {
 
   /// Statistics of one planned move (kind, ratios, the joint-space sweep's dip below its ends).
   void count_move(const TransferPland& plan, const Posed& from, const Posed& to, const JointVector& q_from) {
-    if (plan.kind == TransferKind::JointSpace && plan.reason != TransferReason::Preferred) ++result_.joint_moves;
+    if (plan.kind == TransferKind::JointSpace && plan.reason != TransferReason::Preferred)
+      ++result_.joint_moves;
     if (plan.kind == TransferKind::ViaPoint) ++result_.via_moves;
     const JointVector dq = (plan.q.back() - q_from).cwiseAbs();
     last_move_bound_ = (dq.array() / chain_.limits().max_velocity.array()).maxCoeff();
@@ -525,7 +552,8 @@ class CellRun {
       // a joint-space sweep is not a line: how far does the tool dip below the lower end?
       const double z_low = std::min(from.translation().z(), to.translation().z());
       for (std::size_t k = 0; k < plan.q.size(); k += 10)
-        result_.joint_sweep_dip = std::max(result_.joint_sweep_dip, z_low - chain_.forward(plan.q[k]).translation().z());
+        result_.joint_sweep_dip =
+            std::max(result_.joint_sweep_dip, z_low - chain_.forward(plan.q[k]).translation().z());
     }
   }
 
@@ -566,14 +594,18 @@ class CellRun {
     result_.blend_saved += plan.stopped_duration - plan.duration;
     result_.max_blend_distance = std::max(result_.max_blend_distance, plan.max_blend_distance);
     if (verbose_)
-      std::fprintf(stderr, "    blended %zu moves: T %.3f s (stopping: %.3f s, legs %.3f %.3f %.3f), overlaps %.3f %.3f s (allowed %.3f %.3f), speed ratio %.3f, accel ratio %.3f\n",
-                   seq.size(), plan.duration, plan.stopped_duration, plan.steps[0].duration, plan.steps[1].duration,
-                   plan.steps.size() > 2 ? plan.steps[2].duration : 0.0, plan.overlap[0],
-                   plan.overlap.size() > 1 ? plan.overlap[1] : 0.0, plan.allowed_overlap[0],
-                   plan.allowed_overlap.size() > 1 ? plan.allowed_overlap[1] : 0.0, plan.max_speed_ratio, plan.max_acceleration_ratio);
+      std::fprintf(stderr,
+                   "    blended %zu moves: T %.3f s (stopping: %.3f s, legs %.3f %.3f %.3f), overlaps %.3f "
+                   "%.3f s (allowed %.3f %.3f), speed ratio %.3f, accel ratio %.3f\n",
+                   seq.size(), plan.duration, plan.stopped_duration, plan.steps[0].duration,
+                   plan.steps[1].duration, plan.steps.size() > 2 ? plan.steps[2].duration : 0.0,
+                   plan.overlap[0], plan.overlap.size() > 1 ? plan.overlap[1] : 0.0, plan.allowed_overlap[0],
+                   plan.allowed_overlap.size() > 1 ? plan.allowed_overlap[1] : 0.0, plan.max_speed_ratio,
+                   plan.max_acceleration_ratio);
     execute_samples(plan.time, plan.q);
     for (std::size_t k = 1; k < seq.size(); ++k)
-      pending_.push_back({states[k], seq[k].goal, t0 + plan.step_end[k - 1], t0 + plan.step_end[k], bounds[k]});
+      pending_.push_back(
+          {states[k], seq[k].goal, t0 + plan.step_end[k - 1], t0 + plan.step_end[k], bounds[k]});
     last_move_bound_ = bounds[0];
     return {t0, t0 + plan.step_end[0]};
   }
@@ -601,9 +633,10 @@ class CellRun {
     result_.max_joint_speed_ratio = std::max(result_.max_joint_speed_ratio, plan.max_speed_ratio);
     result_.max_joint_accel_ratio = std::max(result_.max_joint_accel_ratio, plan.max_acceleration_ratio);
     if (verbose_)
-      std::fprintf(stderr, "    move: %s (%s), %d legs, T %.3f s, speed ratio %.3f, accel ratio %.3f, %zu samples\n",
-                   to_string(plan.kind), to_string(plan.reason), plan.legs, plan.duration, plan.max_speed_ratio,
-                   plan.max_acceleration_ratio, plan.q.size());
+      std::fprintf(stderr,
+                   "    move: %s (%s), %d legs, T %.3f s, speed ratio %.3f, accel ratio %.3f, %zu samples\n",
+                   to_string(plan.kind), to_string(plan.reason), plan.legs, plan.duration,
+                   plan.max_speed_ratio, plan.max_acceleration_ratio, plan.q.size());
     count_move(plan, chain_.forward(q_), s.goal, q_);
     execute_samples(plan.time, plan.q);
     return true;
@@ -621,9 +654,10 @@ class CellRun {
       gap_nominal_ = 0;
     }
     // the nominal along-belt motion relative to the belt, from the plan (slide: a little faster)
-    const double plan_rel = (s.base_T_frame.linear() * s.twist.linear()).y() - last_perception_.conveyor->velocity.y();
-    const bool in_gap = st == CycleState::Slicing || st == CycleState::MovingDown || st == CycleState::SlidingNotch ||
-                        st == CycleState::Grasping;
+    const double plan_rel =
+        (s.base_T_frame.linear() * s.twist.linear()).y() - last_perception_.conveyor->velocity.y();
+    const bool in_gap = st == CycleState::Slicing || st == CycleState::MovingDown ||
+                        st == CycleState::SlidingNotch || st == CycleState::Grasping;
     for (int k = 1; k <= n; ++k) {
       const double step = k == n ? s.duration - dt_ * (n - 1) : dt_;
       if (step <= 0) break;
@@ -634,11 +668,13 @@ class CellRun {
       q_ = r.next_position;
       t_ += step;
       record(r.joint_velocity, q_);
-      result_.max_joint_speed_ratio = std::max(
-          result_.max_joint_speed_ratio, (r.joint_velocity.cwiseAbs().array() / chain_.limits().max_velocity.array()).maxCoeff());
+      result_.max_joint_speed_ratio =
+          std::max(result_.max_joint_speed_ratio,
+                   (r.joint_velocity.cwiseAbs().array() / chain_.limits().max_velocity.array()).maxCoeff());
       if (in_gap) {
         const double y = chain_.forward(q_).translation().y();
-        const double rel = (y - gap_y0_) - scene_.belt.speed * (t_ - gap_t0_) - gap_nominal_ - plan_rel * (t_ - t_begin);
+        const double rel =
+            (y - gap_y0_) - scene_.belt.speed * (t_ - gap_t0_) - gap_nominal_ - plan_rel * (t_ - t_begin);
         a.drift = std::abs(rel) > std::abs(a.drift) ? rel : a.drift;
       }
     }
@@ -654,8 +690,8 @@ class CellRun {
       a.deformation = face - (notch_y(t_) - scene_.line.envelope_thickness / 2);
       if (a.deformation < cfg_.min_deformation || a.deformation > cfg_.max_deformation) {
         char buf[160];
-        std::snprintf(buf, sizeof buf, "notch probing: deformation %.1f mm outside [%.1f, %.1f] mm", 1e3 * a.deformation,
-                      1e3 * cfg_.min_deformation, 1e3 * cfg_.max_deformation);
+        std::snprintf(buf, sizeof buf, "notch probing: deformation %.1f mm outside [%.1f, %.1f] mm",
+                      1e3 * a.deformation, 1e3 * cfg_.min_deformation, 1e3 * cfg_.max_deformation);
         return buf;
       }
     }
@@ -672,11 +708,13 @@ class CellRun {
     a.edge_into_line = tcp.x() - line_near_x();
     char buf[160];
     if (a.touchdown_gap < 0) {
-      std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face", -1e3 * a.touchdown_gap);
+      std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face",
+                    -1e3 * a.touchdown_gap);
       return buf;
     }
     if (a.edge_into_line > cfg_.max_into_line) {
-      std::snprintf(buf, sizeof buf, "notch probing: jaw edge %.1f mm over the line (lands on envelopes)", 1e3 * a.edge_into_line);
+      std::snprintf(buf, sizeof buf, "notch probing: jaw edge %.1f mm over the line (lands on envelopes)",
+                    1e3 * a.edge_into_line);
       return buf;
     }
     if (a.edge_into_line < -(scene_.line.l_notch - cfg_.min_notch_overlap)) {

@@ -75,11 +75,27 @@ struct Summary {
   std::array<double, 21> state_bound{};
 };
 
-const char* kStateNames[21] = {"idle", "to P_start (1, 17)", "waiting for a stack (2-4)", "to hover (6)",
-                               "wait to descend (7)", "descend (7)", "probe (9)", "slice (10)", "move down (11)",
-                               "slide notch (12)", "grasp (13)", "lift (13)", "to pre-place (14)", "into the box (15)",
-                               "release (16)", "zig-zag retract (16)", "out of the box (16)", "recover: open",
-                               "recover: lift", "finished", "fault"};
+const char* kStateNames[21] = {"idle",
+                               "to P_start (1, 17)",
+                               "waiting for a stack (2-4)",
+                               "to hover (6)",
+                               "wait to descend (7)",
+                               "descend (7)",
+                               "probe (9)",
+                               "slice (10)",
+                               "move down (11)",
+                               "slide notch (12)",
+                               "grasp (13)",
+                               "lift (13)",
+                               "to pre-place (14)",
+                               "into the box (15)",
+                               "release (16)",
+                               "zig-zag retract (16)",
+                               "out of the box (16)",
+                               "recover: open",
+                               "recover: lift",
+                               "finished",
+                               "fault"};
 
 Summary summarise(const RunResult& r) {
   Summary s;
@@ -98,7 +114,8 @@ Summary summarise(const RunResult& r) {
     s.wait += a.wait_for_stack;
     s.box_error_mm += 1e3 * std::abs(a.gap_error);
     s.final_box_error_mm = 1e3 * a.box_error;
-    for (std::size_t k = 0; k < 21; ++k) s.state_time[k] += a.state_time[k], s.state_bound[k] += a.state_bound[k];
+    for (std::size_t k = 0; k < 21; ++k)
+      s.state_time[k] += a.state_time[k], s.state_bound[k] += a.state_bound[k];
   }
   s.placed = n;
   if (s.attempts) {
@@ -153,7 +170,8 @@ const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", 
 void write_plots(const std::string& out, const std::vector<RunResult>& runs, const RunResult& show) {
   // TCP path, top and side views
   Plot top{"TCP path, top view (first cycle, " + f(show.speed, 3) + " m/s)", "x_W (m)", "y_W (m)", {}, true};
-  Plot side{"TCP path, side view (first cycle, " + f(show.speed, 3) + " m/s)", "x_W (m)", "z_W (m)", {}, true};
+  Plot side{
+      "TCP path, side view (first cycle, " + f(show.speed, 3) + " m/s)", "x_W (m)", "z_W (m)", {}, true};
   for (const RunResult* r : {&show}) {
     Series st{to_string(r->timing), kColors[0], {}, {}}, ss = st;
     for (const auto& s : r->trace) {
@@ -173,8 +191,12 @@ void write_plots(const std::string& out, const std::vector<RunResult>& runs, con
   write_svg(side, out + "/tcp_side.svg");
 
   // joint velocities against their limits
-  Plot jv{"Joint speeds |q̇| in the first cycle (" + f(show.speed, 3) + " m/s, " + to_string(show.timing) + ")",
-          "time (s)", "|q̇| (rad/s)", {}, false};
+  Plot jv{
+      "Joint speeds |q̇| in the first cycle (" + f(show.speed, 3) + " m/s, " + to_string(show.timing) + ")",
+      "time (s)",
+      "|q̇| (rad/s)",
+      {},
+      false};
   for (int i = 0; i < 6; ++i) {
     Series s{"joint " + std::to_string(i + 1), kColors[i], {}, {}};
     for (const auto& p : show.trace) {
@@ -191,7 +213,11 @@ void write_plots(const std::string& out, const std::vector<RunResult>& runs, con
   write_svg(jv, out + "/joint_velocities.svg");
 
   // the velocity estimate against the truth, first perception window of each speed
-  Plot vp{"Belt speed estimate vs truth (first perception window)", "time since the first frame (s)", "speed (m/s)", {}, false};
+  Plot vp{"Belt speed estimate vs truth (first perception window)",
+          "time since the first frame (s)",
+          "speed (m/s)",
+          {},
+          false};
   int c = 0;
   for (const auto& r : runs) {
     if (r.timing != Timing::Thesis || r.velocity.empty()) continue;
@@ -218,19 +244,25 @@ void write_plots(const std::string& out, const std::vector<RunResult>& runs, con
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "stackpick-cell-sim: the envelope-packing cell in simulation (thesis chapters 4-6). Fills one inclined box\n"
-      "(5 stacks of 200 envelopes) per belt speed, judges every pick from geometry and writes a Table 6.2-style\n"
-      "report (report.md, report.json), detection overlays and SVG plots into --out. docs/cell-sim.md explains it."};
+      "stackpick-cell-sim: the envelope-packing cell in simulation (thesis chapters 4-6). Fills one inclined "
+      "box\n"
+      "(5 stacks of 200 envelopes) per belt speed, judges every pick from geometry and writes a Table "
+      "6.2-style\n"
+      "report (report.md, report.json), detection overlays and SVG plots into --out. docs/cell-sim.md "
+      "explains it."};
   std::string out = "cell-sim-output", config_path;
   double speed = 0;
   std::uint64_t seed = 0;
   int stacks = 0;
   bool no_fast = false;
   app.add_option("--out", out, "output folder (created)")->capture_default_str();
-  app.add_option("--speed", speed, "one belt speed (m/s) instead of the thesis's five")->check(CLI::Range(0.003, 0.1));
+  app.add_option("--speed", speed, "one belt speed (m/s) instead of the thesis's five")
+      ->check(CLI::Range(0.003, 0.1));
   app.add_option("--seed", seed, "master seed (default: the configuration's, 1)");
-  app.add_option("--config", config_path, "YAML/JSON (cv::FileStorage) overriding the embedded configuration");
-  app.add_option("--stacks", stacks, "stacks to place per speed (default 5: a full box)")->check(CLI::Range(1, 5));
+  app.add_option("--config", config_path,
+                 "YAML/JSON (cv::FileStorage) overriding the embedded configuration");
+  app.add_option("--stacks", stacks, "stacks to place per speed (default 5: a full box)")
+      ->check(CLI::Range(1, 5));
   app.add_flag("--no-fast", no_fast, "skip the second table (free-space moves at the UR10's joint limits)");
   try {
     app.parse(argc, argv);
@@ -270,7 +302,9 @@ int main(int argc, char** argv) {
   int cycles_done = 0;
   const int cycles_expected = static_cast<int>(jobs.size()) * cfg.stacks_per_box;
   const auto t_start = std::chrono::steady_clock::now();
-  auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(); };
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  };
   auto progress = [&](const RunResult& r, const Attempt& a) {
     std::lock_guard<std::mutex> lock(mu);
     if (a.success) ++cycles_done;
@@ -279,7 +313,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "[%.3f m/s, %-18s] cycle %d: %s", r.speed, to_string(r.timing), a.index + 1,
                  a.success ? "placed" : ("FAILED (" + a.failure + ")").c_str());
     if (a.success) std::fprintf(stderr, ", pick %.1f s, place %.1f s", a.pick_time, a.place_time);
-    std::fprintf(stderr, " | %d/%d cycles, %.0f s elapsed, ETA %.0f s\n", cycles_done, cycles_expected, el, eta);
+    std::fprintf(stderr, " | %d/%d cycles, %.0f s elapsed, ETA %.0f s\n", cycles_done, cycles_expected, el,
+                 eta);
   };
   auto worker = [&] {
     for (std::size_t i; (i = next++) < jobs.size();) {
@@ -311,14 +346,18 @@ int main(int argc, char** argv) {
   bool all_finished = true;
   md << "# stackpick-cell-sim report\n\n"
      << "Seed " << cfg.seed << ", " << cfg.stacks_per_box << " stacks of 200 envelopes per box, "
-     << "camera " << f(cfg.fps, 0) << " fps (" << f(cfg.perception_window, 1) << " s of frames before each pick), "
+     << "camera " << f(cfg.fps, 0) << " fps (" << f(cfg.perception_window, 1)
+     << " s of frames before each pick), "
      << "servo " << f(cfg.servo_rate, 0) << " Hz. Wall time " << f(elapsed(), 1) << " s. "
      << "docs/cell-sim.md explains the judging rules and the metrics.\n\n";
   const std::string head =
-      "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | box-filling error (mm) | "
-      "final fill error (mm) | notch error (mm) | velocity error (%) |\n|---|---|---|---|---|---|---|---|---|\n";
+      "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | box-filling error "
+      "(mm) | "
+      "final fill error (mm) | notch error (mm) | velocity error (%) "
+      "|\n|---|---|---|---|---|---|---|---|---|\n";
   t1 << head;
-  t2 << "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | thesis cycle (s) | "
+  t2 << "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | thesis cycle (s) "
+        "| "
         "faster by | box-filling error (mm) |\n|---|---|---|---|---|---|---|---|\n";
   std::ostringstream failures;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
@@ -356,8 +395,11 @@ int main(int argc, char** argv) {
                {"frames_rendered", r.frames},
                {"sim_time_s", r.sim_time}};
     if (th)
-      jr["thesis"] = {{"grasp_success_pct", th->success}, {"avg_pick_s", th->pick}, {"avg_place_s", th->place},
-                      {"avg_cycle_s", th->cycle}, {"box_filling_error_mm", 10 * th->box_error_cm}};
+      jr["thesis"] = {{"grasp_success_pct", th->success},
+                      {"avg_pick_s", th->pick},
+                      {"avg_place_s", th->place},
+                      {"avg_cycle_s", th->cycle},
+                      {"box_filling_error_mm", 10 * th->box_error_cm}};
     jr["cycles"] = json::array();
     for (const auto& a : r.attempts) jr["cycles"].push_back(attempt_json(a));
     doc["runs"].push_back(jr);
@@ -367,53 +409,59 @@ int main(int argc, char** argv) {
     if (r.timing == Timing::Thesis) {
       t1 << "| " << f(r.speed, 3) << " | " << pair(s.success, th ? th->success : 0, 0) << " | "
          << pair(s.pick, th ? th->pick : 0, 2) << " | " << pair(s.place, th ? th->place : 0, 2) << " | "
-         << pair(s.cycle, th ? th->cycle : 0, 2) << " | " << pair(s.box_error_mm, th ? 10 * th->box_error_cm : 0, 1)
-         << " | " << f(s.final_box_error_mm, 1) << " | " << f(s.notch_error_mm, 2) << " (max " << f(s.notch_max_mm, 2) << ") | " << f(s.velocity_error_pct, 3)
-         << " |\n";
+         << pair(s.cycle, th ? th->cycle : 0, 2) << " | "
+         << pair(s.box_error_mm, th ? 10 * th->box_error_cm : 0, 1) << " | " << f(s.final_box_error_mm, 1)
+         << " | " << f(s.notch_error_mm, 2) << " (max " << f(s.notch_max_mm, 2) << ") | "
+         << f(s.velocity_error_pct, 3) << " |\n";
     } else {
       const double ref = th ? th->cycle : 45.0;
-      t2 << "| " << f(r.speed, 3) << " | " << f(s.success, 0) << " | " << f(s.pick, 2) << " | " << f(s.place, 2)
-         << " | " << f(s.cycle, 2) << " | " << f(ref, 2) << " | " << (s.cycle > 0 ? f(ref / s.cycle, 2) + "×" : "–")
-         << " | " << f(s.box_error_mm, 1) << " |\n";
+      t2 << "| " << f(r.speed, 3) << " | " << f(s.success, 0) << " | " << f(s.pick, 2) << " | "
+         << f(s.place, 2) << " | " << f(s.cycle, 2) << " | " << f(ref, 2) << " | "
+         << (s.cycle > 0 ? f(ref / s.cycle, 2) + "×" : "–") << " | " << f(s.box_error_mm, 1) << " |\n";
     }
     for (const auto& a : r.attempts)
       if (!a.success)
-        failures << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ", attempt " << a.index + 1 << ": "
-                 << a.failure << " (notch error along the belt " << f(1e3 * a.notch_error_along, 2)
+        failures << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ", attempt " << a.index + 1
+                 << ": " << a.failure << " (notch error along the belt " << f(1e3 * a.notch_error_along, 2)
                  << " mm, across " << f(1e3 * a.notch_error_across, 2) << " mm)\n";
-    if (!r.fault.empty()) failures << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ": run stopped: " << r.fault << "\n";
+    if (!r.fault.empty())
+      failures << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ": run stopped: " << r.fault
+               << "\n";
     if (r.timing == Timing::Thesis && !r.overlay.empty()) {
       const std::string name = out + "/overlay_" + f(r.speed, 3) + ".png";
       cv::imwrite(name, r.overlay);
     }
   }
   md << "## Table 6.2, simulated (thesis values in parentheses)\n\n"
-     << "Moves timed as the cycle plans them (distance / 0.25 m/s, trapezoidal), stretched where a joint would "
+     << "Moves timed as the cycle plans them (distance / 0.25 m/s, trapezoidal), stretched where a joint "
+        "would "
      << "exceed its speed limit or " << f(cfg.joint_acceleration, 1) << " rad/s² (pick::plan_transfer).\n\n"
      << t1.str() << "\n";
   if (cfg.fast_table)
     md << "## Free-space moves at the UR10's joint limits\n\n"
-       << "Same servo phases (probe 1.24 s, slice 2 s, move down 1.5 s, slide 1 s, grasp 2 s) and zig-zag speeds "
+       << "Same servo phases (probe 1.24 s, slice 2 s, move down 1.5 s, slide 1 s, grasp 2 s) and zig-zag "
+          "speeds "
        << "(Table 6.3's X 0.05, Z 0.01 m/s); the zig-zag runs only while the jaw overlaps the placed stack ("
-       << f(1e3 * (0.07 + cfg.fast_zigzag_margin), 0) << " mm instead of 100 mm). Moves at the UR10's joint speed "
+       << f(1e3 * (0.07 + cfg.fast_zigzag_margin), 0)
+       << " mm instead of 100 mm). Moves at the UR10's joint speed "
        << "limits (120/120/180/180/180/180 °/s) and " << f(cfg.fast_joint_acceleration, 1)
        << " rad/s² (UR's ur_moveit_config): "
        << (cfg.fast_joint_space ? "to P_start, to hover and to the box as joint-space moves (movej); " : "")
        << "lift, " << (cfg.fast_place_at_limits ? "into the box, " : "") << "out of the box as lines; "
        << (cfg.fast_blend ? "lift → to the box → into it and out of the box → to P_start blended (radius " +
                                 f(1e3 * cfg.fast_blend_lift_radius, 0) + " mm at the top of the lift, " +
-                                f(1e3 * cfg.fast_blend_box_radius, 0) + " mm above the box, pick::plan_blended_transfer); "
+                                f(1e3 * cfg.fast_blend_box_radius, 0) +
+                                " mm above the box, pick::plan_blended_transfer); "
                           : "")
        << (cfg.fast_blend && cfg.fast_blend_hover_radius > 0
                ? "to hover → descent blended (radius " + f(1e3 * cfg.fast_blend_hover_radius, 0) +
                      " mm at the hover pose, the sequence timed to touch down at t1); "
                : "")
        << (cfg.fast_start_position.size() == 3
-               ? "P_start (" + f(cfg.fast_start_position[0], 2) + ", " + f(cfg.fast_start_position[1], 2) + ", " +
-                     f(cfg.fast_start_position[2], 2) + ") m (thesis timing: (0.45, 0, 0.5) m); "
+               ? "P_start (" + f(cfg.fast_start_position[0], 2) + ", " + f(cfg.fast_start_position[1], 2) +
+                     ", " + f(cfg.fast_start_position[2], 2) + ") m (thesis timing: (0.45, 0, 0.5) m); "
                : "")
-       << "t_d = "
-       << f(cfg.fast_lead_time, 2) << " s, t_down = " << f(cfg.fast_down_time, 2)
+       << "t_d = " << f(cfg.fast_lead_time, 2) << " s, t_down = " << f(cfg.fast_down_time, 2)
        << " s; perception overlaps the return to P_start.\n\n"
        << t2.str() << "\n";
   {  // where the time goes, for the plotted speed
@@ -422,12 +470,13 @@ int main(int argc, char** argv) {
     for (const auto& r : results)
       if (r.timing == Timing::Fast && std::abs(r.speed - show_run(results)->speed) < 1e-9) fast = &r;
     const Summary b = fast ? summarise(*fast) : Summary();
-    md << "## Where the cycle time goes (" << f(show_run(results)->speed, 3) << " m/s, average per placed stack, s)\n\n"
+    md << "## Where the cycle time goes (" << f(show_run(results)->speed, 3)
+       << " m/s, average per placed stack, s)\n\n"
        << "Bound: a move at infinite joint acceleration, max_i |Δq_i| / v_max,i (no path is faster); servo, "
        << "gripper and zig-zag steps at their fixed durations; waits 0.\n\n"
        << "| step (thesis ch. 5) | thesis timing | joint-limit timing | bound |\n|---|---|---|---|\n";
-    const bool move_state[21] = {false, true, false, true, false, true, false, false, false, false, false,
-                                 true,  true, true,  false, false, true, false, true, false, false};
+    const bool move_state[21] = {false, true, false, true,  false, true, false, false, false, false, false,
+                                 true,  true, true,  false, false, true, false, true,  false, false};
     double ta = 0, tb = 0, tc = 0;
     for (std::size_t k = 1; k < 19; ++k) {
       if (k == 2) continue;
@@ -435,24 +484,27 @@ int main(int argc, char** argv) {
       ta += a.state_time[k];
       tb += b.state_time[k];
       tc += bound;
-      md << "| " << kStateNames[k] << " | " << f(a.state_time[k], 2) << " | " << (fast ? f(b.state_time[k], 2) : "–")
-         << " | " << (fast ? f(bound, 2) : "–") << " |\n";
+      md << "| " << kStateNames[k] << " | " << f(a.state_time[k], 2) << " | "
+         << (fast ? f(b.state_time[k], 2) : "–") << " | " << (fast ? f(bound, 2) : "–") << " |\n";
     }
     md << "| **cycle** (pick + place) | " << f(ta, 2) << " | " << (fast ? f(tb, 2) : "–") << " | "
        << (fast ? f(tc, 2) : "–") << " |\n";
-    md << "| waiting for a stack (perception, not in the cycle) | " << f(a.wait, 2) << " | " << (fast ? f(b.wait, 2) : "–")
-       << " | 0 |\n\n";
+    md << "| waiting for a stack (perception, not in the cycle) | " << f(a.wait, 2) << " | "
+       << (fast ? f(b.wait, 2) : "–") << " | 0 |\n\n";
   }
-  md << "## Failed picks (each re-run, as in the thesis)\n\n" << (failures.str().empty() ? "none\n" : failures.str());
-  md << "\n## Files\n\n- `overlay_<speed>.png`: first perception frame per speed, detected notches (yellow circles), "
-        "ground truth (red crosses), stack boxes (green)\n- `tcp_top.svg`, `tcp_side.svg`: TCP path of the first cycle\n"
+  md << "## Failed picks (each re-run, as in the thesis)\n\n"
+     << (failures.str().empty() ? "none\n" : failures.str());
+  md << "\n## Files\n\n- `overlay_<speed>.png`: first perception frame per speed, detected notches (yellow "
+        "circles), "
+        "ground truth (red crosses), stack boxes (green)\n- `tcp_top.svg`, `tcp_side.svg`: TCP path of the "
+        "first cycle\n"
         "- `joint_velocities.svg`: joint speeds of the first cycle against the limits\n"
         "- `velocity_estimate.svg`: the conveyor estimator's speed against the truth\n";
   std::ofstream(out + "/report.md") << md.str();
   std::ofstream(out + "/report.json") << doc.dump(2) << "\n";
   write_plots(out, results, *show_run(results));
   std::cout << md.str();
-  std::cerr << "stackpick-cell-sim: wrote " << out << "/report.md, report.json, overlays and plots in " << f(elapsed(), 1)
-            << " s\n";
+  std::cerr << "stackpick-cell-sim: wrote " << out << "/report.md, report.json, overlays and plots in "
+            << f(elapsed(), 1) << " s\n";
   return all_finished ? 0 : 1;
 }

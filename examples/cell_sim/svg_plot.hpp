@@ -42,10 +42,14 @@ inline std::string fmt(double v) {
 inline std::string esc(const std::string& s) {
   std::string o;
   for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
   }
   return o;
 }
@@ -86,31 +90,33 @@ inline bool write_svg(const Plot& p, const std::string& path) {
   std::ofstream o(path);
   if (!o) return false;
   char b[256];
-  std::snprintf(b, sizeof b,
-                "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" "
-                "font-family=\"sans-serif\" font-size=\"13\">\n",
-                p.width, p.height, p.width, p.height);
+  std::snprintf(
+      b, sizeof b,
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" "
+      "font-family=\"sans-serif\" font-size=\"13\">\n",
+      p.width, p.height, p.width, p.height);
   o << b << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << L + W / 2 << "\" y=\"26\" text-anchor=\"middle\" font-size=\"16\" font-weight=\"bold\">"
-    << esc(p.title) << "</text>\n";
+  o << "<text x=\"" << L + W / 2
+    << "\" y=\"26\" text-anchor=\"middle\" font-size=\"16\" font-weight=\"bold\">" << esc(p.title)
+    << "</text>\n";
   // grid and ticks
   const double dx = nice_step(x1 - x0, 8), dy = nice_step(y1 - y0, 6);
   for (double v = std::ceil(x0 / dx) * dx; v <= x1 + 1e-12; v += dx) {
     o << "<line x1=\"" << X(v) << "\" y1=\"" << T << "\" x2=\"" << X(v) << "\" y2=\"" << T + H
-      << "\" stroke=\"#e4e4e4\"/>\n<text x=\"" << X(v) << "\" y=\"" << T + H + 18 << "\" text-anchor=\"middle\">"
-      << fmt(v) << "</text>\n";
+      << "\" stroke=\"#e4e4e4\"/>\n<text x=\"" << X(v) << "\" y=\"" << T + H + 18
+      << "\" text-anchor=\"middle\">" << fmt(v) << "</text>\n";
   }
   for (double v = std::ceil(y0 / dy) * dy; v <= y1 + 1e-12; v += dy) {
     o << "<line x1=\"" << L << "\" y1=\"" << Y(v) << "\" x2=\"" << L + W << "\" y2=\"" << Y(v)
-      << "\" stroke=\"#e4e4e4\"/>\n<text x=\"" << L - 6 << "\" y=\"" << Y(v) + 4 << "\" text-anchor=\"end\">" << fmt(v)
-      << "</text>\n";
+      << "\" stroke=\"#e4e4e4\"/>\n<text x=\"" << L - 6 << "\" y=\"" << Y(v) + 4 << "\" text-anchor=\"end\">"
+      << fmt(v) << "</text>\n";
   }
   o << "<rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W << "\" height=\"" << H
     << "\" fill=\"none\" stroke=\"black\"/>\n";
-  o << "<text x=\"" << L + W / 2 << "\" y=\"" << p.height - 14 << "\" text-anchor=\"middle\">" << esc(p.xlabel)
-    << "</text>\n";
-  o << "<text transform=\"translate(20," << T + H / 2 << ") rotate(-90)\" text-anchor=\"middle\">" << esc(p.ylabel)
-    << "</text>\n";
+  o << "<text x=\"" << L + W / 2 << "\" y=\"" << p.height - 14 << "\" text-anchor=\"middle\">"
+    << esc(p.xlabel) << "</text>\n";
+  o << "<text transform=\"translate(20," << T + H / 2 << ") rotate(-90)\" text-anchor=\"middle\">"
+    << esc(p.ylabel) << "</text>\n";
   o << "<clipPath id=\"c\"><rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W << "\" height=\"" << H
     << "\"/></clipPath>\n";
   int row = 0;

@@ -98,9 +98,11 @@ inline void draw_overlay(const cv::Mat& color, const stackpick::NotchDetectiond&
   const auto& b = d.envelope_box.pixel_bbox;
   if (b[2] > 0) cv::rectangle(img, cv::Rect(b[0], b[1], b[2], b[3]), cv::Scalar(255, 128, 0), 1);
   for (const auto& s : d.scan_segments) cv::line(img, {s[0], s[1]}, {s[2], s[3]}, cv::Scalar(0, 0, 255), 1);
-  for (const auto& r : d.stack_pixel_boxes) cv::rectangle(img, cv::Rect(r[0], r[1], r[2], r[3]), cv::Scalar(0, 255, 0), 2);
+  for (const auto& r : d.stack_pixel_boxes)
+    cv::rectangle(img, cv::Rect(r[0], r[1], r[2], r[3]), cv::Scalar(0, 255, 0), 2);
   for (const auto& n : d.notches)
-    cv::circle(img, cv::Point(int(std::lround(n.pixel.x())), int(std::lround(n.pixel.y()))), 8, cv::Scalar(0, 255, 255), 2);
+    cv::circle(img, cv::Point(int(std::lround(n.pixel.x())), int(std::lround(n.pixel.y()))), 8,
+               cv::Scalar(0, 255, 255), 2);
   if (opt.write_files) {
     if (!cv::imwrite(path, img)) throw InputError(path + ": overlay: cannot be written");
   } else {
@@ -134,7 +136,8 @@ inline void load_images(const FrameFiles& f, const stackpick::CameraFile& cam, c
   if (depth.type() != CV_16UC1) throw InputError(f.depth + ": image: must be 16-bit single-channel");
   if (depth.size() != color.size())
     throw InputError(f.depth + ": size: " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
-                     " differs from the colour image's " + std::to_string(color.cols) + "x" + std::to_string(color.rows));
+                     " differs from the colour image's " + std::to_string(color.cols) + "x" +
+                     std::to_string(color.rows));
   if (color.cols != cam.intrinsics.width || color.rows != cam.intrinsics.height)
     throw InputError(f.color + ": size: differs from " + cam_path + " image_width/image_height");
   if (cv::countNonZero(depth) == 0) throw InputError(f.depth + ": image: has no valid (non-zero) depth");
@@ -149,7 +152,8 @@ inline void load_images(const FrameFiles& f, const stackpick::CameraFile& cam, c
  * @param name the file name used in messages
  * @throws InputError "<name>: header: ...", "<name>: line N: ...", "<name>: rows: no frames"
  */
-inline std::vector<FrameFiles> parse_sequence(std::istream& in, const std::string& name, const std::string& base) {
+inline std::vector<FrameFiles> parse_sequence(std::istream& in, const std::string& name,
+                                              const std::string& base) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(name + ": header: the file is empty");
   if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -163,7 +167,8 @@ inline std::vector<FrameFiles> parse_sequence(std::istream& in, const std::strin
     if (line.empty()) continue;
     std::stringstream ss(line);
     std::string t, c, d, extra;
-    if (!std::getline(ss, t, ',') || !std::getline(ss, c, ',') || !std::getline(ss, d, ',') || std::getline(ss, extra, ','))
+    if (!std::getline(ss, t, ',') || !std::getline(ss, c, ',') || !std::getline(ss, d, ',') ||
+        std::getline(ss, extra, ','))
       throw InputError(name + ": line " + std::to_string(n) + ": needs exactly 3 fields");
     FrameFiles f;
     try {
@@ -173,8 +178,10 @@ inline std::vector<FrameFiles> parse_sequence(std::istream& in, const std::strin
     } catch (const std::exception&) {
       throw InputError(name + ": line " + std::to_string(n) + ": timestamp: not a number");
     }
-    if (!std::isfinite(f.timestamp)) throw InputError(name + ": line " + std::to_string(n) + ": timestamp: not finite");
-    if (!(f.timestamp > last)) throw InputError(name + ": line " + std::to_string(n) + ": timestamp: must increase");
+    if (!std::isfinite(f.timestamp))
+      throw InputError(name + ": line " + std::to_string(n) + ": timestamp: not finite");
+    if (!(f.timestamp > last))
+      throw InputError(name + ": line " + std::to_string(n) + ": timestamp: must increase");
     last = f.timestamp;
     f.color = (!c.empty() && c[0] == '/') ? c : base + c;
     f.depth = (!d.empty() && d[0] == '/') ? d : base + d;
@@ -207,14 +214,18 @@ inline int run_detect(int argc, const char* const* argv, std::ostream& out, std:
       "(thesis chapter 4) and print them as JSON (docs/cell-model.md). Exit code 2 for bad input."};
   std::string camera_path, color_path, depth_path, sequence_path, overlay_path, params_path, json_path;
   std::string pipeline = "depth";
-  app.add_option("--camera", camera_path, "camera file (YAML/JSON: intrinsics, depth_scale, world_T_camera)")->required();
+  app.add_option("--camera", camera_path, "camera file (YAML/JSON: intrinsics, depth_scale, world_T_camera)")
+      ->required();
   auto* color_opt = app.add_option("--color", color_path, "8-bit BGR colour image (single frame)");
   auto* depth_opt = app.add_option("--depth", depth_path, "16-bit depth image aligned to the colour image");
   auto* seq_opt = app.add_option("--sequence", sequence_path, "frames.csv with header timestamp,color,depth");
   app.add_option("--overlay", overlay_path,
-                 "write the colour image with notches (circles), stack boxes and scan rows; sequences: one file per frame");
-  app.add_option("--params", params_path, "detector parameters (cv::FileStorage YAML/JSON; see docs/detection.md)");
-  app.add_option("--pipeline", pipeline, "depth: hardware pipeline, thesis 4.2 (default); edges: Canny/Hough, thesis 4.1")
+                 "write the colour image with notches (circles), stack boxes and scan rows; sequences: one "
+                 "file per frame");
+  app.add_option("--params", params_path,
+                 "detector parameters (cv::FileStorage YAML/JSON; see docs/detection.md)");
+  app.add_option("--pipeline", pipeline,
+                 "depth: hardware pipeline, thesis 4.2 (default); edges: Canny/Hough, thesis 4.1")
       ->check(CLI::IsMember({"depth", "edges"}));
   app.add_option("--json", json_path, "write the JSON here instead of stdout");
   color_opt->needs(depth_opt);
@@ -244,7 +255,8 @@ inline int run_detect(int argc, const char* const* argv, std::ostream& out, std:
       throw InputError(camera_path + ": cannot parse the file (" + e.what() + ")");
     }
     if (cam.depth_intrinsics)
-      throw InputError(camera_path + ": depth_camera_matrix: a separate depth stream; register depth to colour first");
+      throw InputError(camera_path +
+                       ": depth_camera_matrix: a separate depth stream; register depth to colour first");
     ExampleDetectParams params;
     if (!params_path.empty()) params = load_detect_params(params_path);
     const CameraModeld model(cam.intrinsics);
@@ -252,12 +264,14 @@ inline int run_detect(int argc, const char* const* argv, std::ostream& out, std:
     std::unique_ptr<EdgeNotchDetectord> edges;
     try {
       if (pipeline == "edges")
-        edges = std::make_unique<EdgeNotchDetectord>(model, cam.world_T_camera, cam.depth_scale, params.edges, params.cell);
+        edges = std::make_unique<EdgeNotchDetectord>(model, cam.world_T_camera, cam.depth_scale, params.edges,
+                                                     params.cell);
       else
-        hw = std::make_unique<HardwareNotchDetectord>(model, cam.world_T_camera, cam.depth_scale, params.hw, params.cell);
+        hw = std::make_unique<HardwareNotchDetectord>(model, cam.world_T_camera, cam.depth_scale, params.hw,
+                                                      params.cell);
     } catch (const InvalidArgument& e) {
-      const std::string where = e.argument().rfind("params.", 0) == 0 || e.argument().rfind("cell.", 0) == 0 ||
-                                        e.argument() == "roi"
+      const std::string where = e.argument().rfind("params.", 0) == 0 ||
+                                        e.argument().rfind("cell.", 0) == 0 || e.argument() == "roi"
                                     ? params_path
                                     : camera_path;
       throw InputError(where + ": " + e.what());
@@ -283,7 +297,8 @@ inline int run_detect(int argc, const char* const* argv, std::ostream& out, std:
         edges->detect(color, depth, det);
       doc["frames"].push_back(detail::frame_json(frames[i].timestamp, det));
       if (!overlay_path.empty())
-        detail::draw_overlay(color, det, frames.size() > 1 ? detail::numbered(overlay_path, i) : overlay_path, opt);
+        detail::draw_overlay(color, det, frames.size() > 1 ? detail::numbered(overlay_path, i) : overlay_path,
+                             opt);
       meas.clear();
       for (const auto& n : det.notches) {
         NotchMeasurementd m;

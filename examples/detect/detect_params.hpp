@@ -64,54 +64,90 @@ inline void read_sections(const cv::FileNode& root, const std::string& file, Exa
       auto& h = p.hw;
       for (const cv::FileNode& n : sec) {
         const std::string k = n.name(), key = "hardware." + k;
-        if (k == "side_clip_px") h.side_clip_px = integer(n, file, key);
-        else if (k == "top_offset_factor") h.top_offset_factor = real(n, file, key);
-        else if (k == "gaussian_ksize") h.gaussian_ksize = integer(n, file, key);
-        else if (k == "gaussian_sigma") h.gaussian_sigma = real(n, file, key);
-        else if (k == "bilateral_d") h.bilateral_d = integer(n, file, key);
-        else if (k == "bilateral_sigma_color") h.bilateral_sigma_color = real(n, file, key);
-        else if (k == "bilateral_sigma_space") h.bilateral_sigma_space = real(n, file, key);
-        else if (k == "box_ksize") h.box_ksize = integer(n, file, key);
+        if (k == "side_clip_px")
+          h.side_clip_px = integer(n, file, key);
+        else if (k == "top_offset_factor")
+          h.top_offset_factor = real(n, file, key);
+        else if (k == "gaussian_ksize")
+          h.gaussian_ksize = integer(n, file, key);
+        else if (k == "gaussian_sigma")
+          h.gaussian_sigma = real(n, file, key);
+        else if (k == "bilateral_d")
+          h.bilateral_d = integer(n, file, key);
+        else if (k == "bilateral_sigma_color")
+          h.bilateral_sigma_color = real(n, file, key);
+        else if (k == "bilateral_sigma_space")
+          h.bilateral_sigma_space = real(n, file, key);
+        else if (k == "box_ksize")
+          h.box_ksize = integer(n, file, key);
         else if (k == "scan_fractions") {
           if (!n.isSeq() || n.size() != 3) fail(file, key, "must be a list of 3 numbers");
           for (int i = 0; i < 3; ++i) h.scan_fractions[std::size_t(i)] = real(n[i], file, key);
-        } else if (k == "min_scan_hits") h.min_scan_hits = integer(n, file, key);
-        else if (k == "threshold_fraction") h.threshold_fraction = real(n, file, key);
-        else if (k == "noise_factor") h.noise_factor = real(n, file, key);
-        else if (k == "min_contrast") h.min_contrast = real(n, file, key);
-        else if (k == "width_margin_px") h.width_margin_px = real(n, file, key);
-        else if (k == "fit_row_min") h.fit_row_min = real(n, file, key);
-        else if (k == "fit_row_max") h.fit_row_max = real(n, file, key);
-        else if (k == "filter_whole_roi") h.filter_whole_roi = boolean(n, file, key);
-        else if (k == "gamma") h.gamma = real(n, file, key);
-        else if (k == "depth_edge_px") h.depth_edge_px = integer(n, file, key);
-        else fail(file, key, "unknown parameter");
+        } else if (k == "min_scan_hits")
+          h.min_scan_hits = integer(n, file, key);
+        else if (k == "threshold_fraction")
+          h.threshold_fraction = real(n, file, key);
+        else if (k == "noise_factor")
+          h.noise_factor = real(n, file, key);
+        else if (k == "min_contrast")
+          h.min_contrast = real(n, file, key);
+        else if (k == "width_margin_px")
+          h.width_margin_px = real(n, file, key);
+        else if (k == "fit_row_min")
+          h.fit_row_min = real(n, file, key);
+        else if (k == "fit_row_max")
+          h.fit_row_max = real(n, file, key);
+        else if (k == "filter_whole_roi")
+          h.filter_whole_roi = boolean(n, file, key);
+        else if (k == "gamma")
+          h.gamma = real(n, file, key);
+        else if (k == "depth_edge_px")
+          h.depth_edge_px = integer(n, file, key);
+        else
+          fail(file, key, "unknown parameter");
       }
     } else if (name == "edges") {
       auto& e = p.edges;
       for (const cv::FileNode& n : sec) {
         const std::string k = n.name(), key = "edges." + k;
-        if (k == "side_clip_px") e.side_clip_px = integer(n, file, key);
-        else if (k == "top_offset_factor") e.top_offset_factor = real(n, file, key);
-        else if (k == "max_saturation") e.max_saturation = integer(n, file, key);
-        else if (k == "canny_low") e.canny_low = real(n, file, key);
-        else if (k == "canny_high") e.canny_high = real(n, file, key);
-        else if (k == "hough_rho") e.hough_rho = real(n, file, key);
-        else if (k == "hough_theta") e.hough_theta = real(n, file, key);
-        else if (k == "min_line_fraction") e.min_line_fraction = real(n, file, key);
-        else if (k == "max_line_gap") e.max_line_gap = integer(n, file, key);
-        else if (k == "max_slope") e.max_slope = real(n, file, key);
-        else if (k == "max_pair_distance_px") e.max_pair_distance_px = integer(n, file, key);
-        else fail(file, key, "unknown parameter");
+        if (k == "side_clip_px")
+          e.side_clip_px = integer(n, file, key);
+        else if (k == "top_offset_factor")
+          e.top_offset_factor = real(n, file, key);
+        else if (k == "max_saturation")
+          e.max_saturation = integer(n, file, key);
+        else if (k == "canny_low")
+          e.canny_low = real(n, file, key);
+        else if (k == "canny_high")
+          e.canny_high = real(n, file, key);
+        else if (k == "hough_rho")
+          e.hough_rho = real(n, file, key);
+        else if (k == "hough_theta")
+          e.hough_theta = real(n, file, key);
+        else if (k == "min_line_fraction")
+          e.min_line_fraction = real(n, file, key);
+        else if (k == "max_line_gap")
+          e.max_line_gap = integer(n, file, key);
+        else if (k == "max_slope")
+          e.max_slope = real(n, file, key);
+        else if (k == "max_pair_distance_px")
+          e.max_pair_distance_px = integer(n, file, key);
+        else
+          fail(file, key, "unknown parameter");
       }
     } else if (name == "cell") {
       for (const cv::FileNode& n : sec) {
         const std::string k = n.name(), key = "cell." + k;
-        if (k == "envelope_thickness") p.cell.envelope_thickness = real(n, file, key);
-        else if (k == "notch_offset") p.cell.notch_offset = real(n, file, key);
-        else if (k == "min_stack_height") p.cell.min_stack_height = real(n, file, key);
-        else if (k == "max_notches") p.cell.max_notches = integer(n, file, key);
-        else fail(file, key, "unknown parameter");
+        if (k == "envelope_thickness")
+          p.cell.envelope_thickness = real(n, file, key);
+        else if (k == "notch_offset")
+          p.cell.notch_offset = real(n, file, key);
+        else if (k == "min_stack_height")
+          p.cell.min_stack_height = real(n, file, key);
+        else if (k == "max_notches")
+          p.cell.max_notches = integer(n, file, key);
+        else
+          fail(file, key, "unknown parameter");
       }
     } else {
       fail(file, name, "unknown section (hardware, edges, cell, roi)");
@@ -147,7 +183,8 @@ inline ExampleDetectParams load_detect_params(const std::string& file) {
     stackpick::validate(p.hw);
     stackpick::validate(p.edges);
   } catch (const stackpick::InvalidArgument& e) {
-    throw stackpick::InvalidArgument(file + ": " + e.argument(), std::string(e.what()).substr(e.argument().size() + 2));
+    throw stackpick::InvalidArgument(file + ": " + e.argument(),
+                                     std::string(e.what()).substr(e.argument().size() + 2));
   }
   return p;
 }

@@ -22,7 +22,8 @@ void frame(int shift, cv::Mat& color, cv::Mat& depth) {
   for (int u : {300, 480, 650, 830, 1000}) {
     const int a = u + shift > 640 ? u + shift - 8 : u + shift + 1;
     cv::rectangle(color, cv::Rect(a, 263, 8, 11), cv::Scalar(215, 220, 222), cv::FILLED);
-    cv::rectangle(depth, cv::Rect(a, 263, 8, 11), cv::Scalar(895), cv::FILLED);  // a notch is stack top in depth too
+    cv::rectangle(depth, cv::Rect(a, 263, 8, 11), cv::Scalar(895),
+                  cv::FILLED);  // a notch is stack top in depth too
   }
   cv::Mat noise(color.size(), CV_8UC3);
   cv::theRNG().state = 1234u + unsigned(shift);
@@ -59,7 +60,8 @@ int main(int argc, char** argv) {
   csv << "timestamp,color,depth\n";
   for (int i = 0; i < 10; ++i) {
     frame(i, c, z);
-    const std::string cn = "seq_color_" + std::to_string(i) + ".png", dn = "seq_depth_" + std::to_string(i) + ".png";
+    const std::string cn = "seq_color_" + std::to_string(i) + ".png",
+                      dn = "seq_depth_" + std::to_string(i) + ".png";
     ok = ok && write(d + cn, c) && write(d + dn, z);
     csv << 0.0736 * i << "," << cn << "," << dn << "\n";
   }
@@ -67,7 +69,8 @@ int main(int argc, char** argv) {
   std::ofstream(d + "bad_row.csv") << "timestamp,color,depth\nzero,color.png,depth.png\n";
   std::ofstream(d + "missing_image.csv") << "timestamp,color,depth\n0,nothere.png,depth.png\n";
   // Camera files: no intrinsics, non-finite numbers.
-  std::ofstream(d + "camera_no_matrix.yaml") << "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\ndepth_scale: 0.001\n";
+  std::ofstream(d + "camera_no_matrix.yaml")
+      << "%YAML:1.0\n---\nimage_width: 1280\nimage_height: 720\ndepth_scale: 0.001\n";
   std::ifstream good(d + "camera.yaml");
   std::string text((std::istreambuf_iterator<char>(good)), std::istreambuf_iterator<char>());
   const auto at = text.find("depth_scale:");
@@ -75,7 +78,8 @@ int main(int argc, char** argv) {
     const auto eol = text.find('\n', at);
     std::ofstream(d + "camera_nan.yaml") << text.substr(0, at) << "depth_scale: .nan" << text.substr(eol);
   }
-  std::ofstream(d + "params.yaml") << "%YAML:1.0\n---\nhardware:\n  side_clip_px: 10\n  gamma: 2.2\nedges:\n  max_pair_distance_px: 50\n";
+  std::ofstream(d + "params.yaml")
+      << "%YAML:1.0\n---\nhardware:\n  side_clip_px: 10\n  gamma: 2.2\nedges:\n  max_pair_distance_px: 50\n";
   std::ofstream(d + "params_unknown.yaml") << "%YAML:1.0\n---\nhardware:\n  bilateral_size: 9\n";
   std::ofstream(d + "params_bad.yaml") << "%YAML:1.0\n---\nhardware:\n  gaussian_ksize: 4\n";
   return ok ? 0 : 1;

@@ -48,7 +48,8 @@ ReflectanceBGR parse_color(const std::string& name) {
   if (in >> c[0] >> sep1 >> c[1] >> sep2 >> c[2] && sep1 == ':' && sep2 == ':' && in.peek() == EOF &&
       (c.array() >= 0).all() && (c.array() <= 1).all())
     return c;
-  throw Failure{"--colors: '" + name + "' is neither a colour name (white, manila, brown, blue, yellow, pink, green, "
+  throw Failure{"--colors: '" + name +
+                "' is neither a colour name (white, manila, brown, blue, yellow, pink, green, "
                 "red, grey) nor B:G:R reflectances in [0, 1]"};
 }
 
@@ -87,7 +88,8 @@ json frame_json(const RgbdFrame& f, const std::string& color, const std::string&
 /// and sizes, and the camera file.
 void check_output(const fs::path& out, bool sequence, const RgbdRenderer& r, int frames) {
   const CameraFile cam = load_camera_file((out / "camera.yaml").string());
-  if (cam.intrinsics.width != r.color_camera().width()) throw Failure{"camera.yaml: image_width does not match"};
+  if (cam.intrinsics.width != r.color_camera().width())
+    throw Failure{"camera.yaml: image_width does not match"};
   std::vector<std::pair<std::string, std::string>> files;
   if (sequence) {
     std::ifstream csv(out / "frames.csv");
@@ -105,18 +107,22 @@ void check_output(const fs::path& out, bool sequence, const RgbdRenderer& r, int
   for (const auto& [c, d] : files) {
     const cv::Mat color = cv::imread((out / c).string(), cv::IMREAD_UNCHANGED);
     const cv::Mat depth = cv::imread((out / d).string(), cv::IMREAD_UNCHANGED);
-    if (color.type() != CV_8UC3 || color.cols != r.color_camera().width()) throw Failure{c + ": not the BGR8 colour image"};
-    if (depth.type() != CV_16UC1 || depth.cols != r.depth_camera().width()) throw Failure{d + ": not the 16-bit depth image"};
+    if (color.type() != CV_8UC3 || color.cols != r.color_camera().width())
+      throw Failure{c + ": not the BGR8 colour image"};
+    if (depth.type() != CV_16UC1 || depth.cols != r.depth_camera().width())
+      throw Failure{d + ": not the 16-bit depth image"};
   }
   std::ifstream tj(out / "truth.json");
   const json truth = json::parse(tj);
-  if (static_cast<int>(truth.at("frames").size()) != frames) throw Failure{"truth.json: wrong number of frames"};
+  if (static_cast<int>(truth.at("frames").size()) != frames)
+    throw Failure{"truth.json: wrong number of frames"};
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"stackpick-render: simulated RGB-D frames of the envelope-picking cell with exact ground truth"};
+  CLI::App app{
+      "stackpick-render: simulated RGB-D frames of the envelope-picking cell with exact ground truth"};
   std::string out_dir;
   int frames = 0;
   double duration = 0, fps = 30, start = 0;
@@ -130,20 +136,26 @@ int main(int argc, char** argv) {
   double blur = ColorSensorParams{}.optical_blur_px;
   double variation = EnvelopeLineParams{}.envelope_variation;
   std::uint64_t seed = 1;
-  bool glare = false, clutter = false, separate_depth = false, no_noise = false, no_rails = false, check = false;
+  bool glare = false, clutter = false, separate_depth = false, no_noise = false, no_rails = false,
+       check = false;
   std::string format = "yaml";
 
   app.add_option("--out,-o", out_dir, "output folder (created)")->required();
-  app.add_option("--frames,-n", frames, "number of frames (default: 1, or duration × fps)")->check(CLI::Range(1, 100000));
+  app.add_option("--frames,-n", frames, "number of frames (default: 1, or duration × fps)")
+      ->check(CLI::Range(1, 100000));
   app.add_option("--duration", duration, "sequence length, s")->check(CLI::Range(0.0, 3600.0));
   app.add_option("--fps", fps, "frame rate, Hz")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
   app.add_option("--start", start, "time of the first frame, s")->capture_default_str();
-  app.add_option("--speed", speed, "belt speed along +y_W, m/s")->check(CLI::Range(-1.0, 1.0))->capture_default_str();
+  app.add_option("--speed", speed, "belt speed along +y_W, m/s")
+      ->check(CLI::Range(-1.0, 1.0))
+      ->capture_default_str();
   app.add_option("--seed", seed, "noise seed")->capture_default_str();
   app.add_option("--illuminance", lux, "illuminance on the belt, lux (thesis: 42-418)")
       ->check(CLI::Range(1.0, 100000.0))
       ->capture_default_str();
-  app.add_option("--exposure", exposure, "exposure mode")->check(CLI::IsMember({"auto", "fixed"}))->capture_default_str();
+  app.add_option("--exposure", exposure, "exposure mode")
+      ->check(CLI::IsMember({"auto", "fixed"}))
+      ->capture_default_str();
   app.add_option("--exposure-time", exposure_time, "fixed exposure time, s")
       ->check(CLI::Range(1e-5, 1.0))
       ->capture_default_str();
@@ -151,18 +163,24 @@ int main(int argc, char** argv) {
   app.add_option("--camera-height", height, "camera height above the belt, m")
       ->check(CLI::Range(0.3, 5.0))
       ->capture_default_str();
-  app.add_option("--camera-tilt", tilt, "tilt about y_W, rad (camera moved toward -x_W, still aimed at the line)")
+  app.add_option("--camera-tilt", tilt,
+                 "tilt about y_W, rad (camera moved toward -x_W, still aimed at the line)")
       ->check(CLI::Range(-1.2, 1.2))
       ->capture_default_str();
-  app.add_option("--colors", colors, "stack colours, cycled: names or B:G:R (e.g. white,manila,blue)")->delimiter(',');
+  app.add_option("--colors", colors, "stack colours, cycled: names or B:G:R (e.g. white,manila,blue)")
+      ->delimiter(',');
   app.add_option("--distortion", distortion, "plumb_bob k1,k2,p1,p2,k3 of the colour lens")
       ->delimiter(',')
       ->expected(5);
-  app.add_option("--stacks", stacks, "complete stacks in the line")->check(CLI::Range(0, 100))->capture_default_str();
+  app.add_option("--stacks", stacks, "complete stacks in the line")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   app.add_option("--variation", variation, "per-envelope brightness variation (relative std)")
       ->check(CLI::Range(0.0, 0.4))
       ->capture_default_str();
-  app.add_option("--samples", samples, "supersampling grid per axis at edges")->check(CLI::Range(1, 16))->capture_default_str();
+  app.add_option("--samples", samples, "supersampling grid per axis at edges")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
   app.add_option("--blur", blur, "lens blur (Gaussian sigma), px; real lenses ~0.5")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
@@ -171,7 +189,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-rails", no_rails, "no holder rails");
   app.add_flag("--separate-depth", separate_depth, "unaligned depth from a separate 848x480 depth camera");
   app.add_flag("--no-noise", no_noise, "noiseless colour and depth (exact images)");
-  app.add_option("--camera-format", format, "camera file format")->check(CLI::IsMember({"yaml", "json"}))->capture_default_str();
+  app.add_option("--camera-format", format, "camera file format")
+      ->check(CLI::IsMember({"yaml", "json"}))
+      ->capture_default_str();
   app.add_flag("--check", check, "read the written files back and check them (exit 1 on mismatch)");
 
   try {
@@ -261,21 +281,24 @@ int main(int argc, char** argv) {
       if (!csv) throw Failure{(out / "frames.csv").string() + ": write failed"};
     }
     truth["conveyor_velocity"] = {{"world", {0.0, speed, 0.0}}, {"speed", std::abs(speed)}, {"std", 0.0}};
-    truth["scene"] = {{"stacks", stacks},
-                      {"envelopes_per_stack", scene.line.envelopes_per_stack},
-                      {"envelope_size", {scene.line.envelope_width, scene.line.envelope_thickness, scene.line.envelope_height}},
-                      {"l_notch", scene.line.l_notch},
-                      {"illuminance_lux", lux},
-                      {"exposure", exposure},
-                      {"seed", seed},
-                      {"glare", glare},
-                      {"clutter", clutter}};
+    truth["scene"] = {
+        {"stacks", stacks},
+        {"envelopes_per_stack", scene.line.envelopes_per_stack},
+        {"envelope_size",
+         {scene.line.envelope_width, scene.line.envelope_thickness, scene.line.envelope_height}},
+        {"l_notch", scene.line.l_notch},
+        {"illuminance_lux", lux},
+        {"exposure", exposure},
+        {"seed", seed},
+        {"glare", glare},
+        {"clutter", clutter}};
     std::ofstream tj(out / "truth.json");
     tj << truth.dump(1) << '\n';
     tj.close();
     if (!tj) throw Failure{(out / "truth.json").string() + ": write failed"};
-    std::printf("stackpick-render: wrote %d frame%s to %s (%s, camera.%s, truth.json)\n", frames, frames > 1 ? "s" : "",
-                out.string().c_str(), sequence ? "frames.csv" : "color.png, depth.png", format.c_str());
+    std::printf("stackpick-render: wrote %d frame%s to %s (%s, camera.%s, truth.json)\n", frames,
+                frames > 1 ? "s" : "", out.string().c_str(), sequence ? "frames.csv" : "color.png, depth.png",
+                format.c_str());
     if (check) {
       try {
         check_output(out, sequence, renderer, frames);

@@ -42,7 +42,8 @@ TEST_CASE("check_finite and check_non_negative") {
 
 TEST_CASE("check_in_range for integers and floating point, closed and open at the low end") {
   CHECK_NOTHROW(check_in_range(5, 1, 5, "stacks_per_box"));
-  CHECK(message_of([&] { check_in_range(6, 1, 5, "stacks_per_box"); }) == "stacks_per_box: must be in [1, 5]");
+  CHECK(message_of([&] { check_in_range(6, 1, 5, "stacks_per_box"); }) ==
+        "stacks_per_box: must be in [1, 5]");
   CHECK(message_of([&] { check_in_range(0.25, 0.5, 2.0, "scale"); }) == "scale: must be in [0.5, 2]");
   const double nan = std::numeric_limits<double>::quiet_NaN();
   CHECK(message_of([&] { check_in_range(nan, 0.0, 1.0, "k"); }) == "k: must be in [0, 1]");

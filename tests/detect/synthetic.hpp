@@ -36,7 +36,8 @@ inline SyntheticFrame draw_frame(const std::vector<SyntheticNotch>& notches, int
   for (const auto& n : notches) {
     const int a = n.side > 0 ? n.outer_u - n.width : n.outer_u + 1;
     cv::rectangle(f.color, cv::Rect(a, 263, n.width, 11), paper, cv::FILLED);
-    cv::rectangle(f.depth, cv::Rect(a, 263, n.width, 11), cv::Scalar(895), cv::FILLED);  // the notch is stack top
+    cv::rectangle(f.depth, cv::Rect(a, 263, n.width, 11), cv::Scalar(895),
+                  cv::FILLED);  // the notch is stack top
   }
   if (noise > 0) {
     cv::Mat nz(f.color.size(), CV_16SC3);

@@ -19,9 +19,9 @@ using Catch::Matchers::WithinAbs;
 namespace {
 
 const Posed kCam = CameraFile::default_world_T_camera();
-constexpr double kE = 0.000775;                 // envelope thickness
-constexpr double kTopDepth = 0.895;             // 1.0 m camera − 0.105 m stack
-const double kTpx = kE * 640.0 / kTopDepth;     // sliver width in pixels
+constexpr double kE = 0.000775;              // envelope thickness
+constexpr double kTopDepth = 0.895;          // 1.0 m camera − 0.105 m stack
+const double kTpx = kE * 640.0 / kTopDepth;  // sliver width in pixels
 
 /// Notches at the given columns, outer edge chosen by the side of the image centre.
 std::vector<test::SyntheticNotch> notches_at(const std::vector<int>& us, int width = 8) {
@@ -63,7 +63,8 @@ TEST_CASE("wrong kinds of input are refused with the argument's name", "[detect]
   CHECK_THROWS_WITH(HardwareNotchDetectord(CameraModeld(), kCam, 0.001, p), StartsWith("roi: lies"));
   p = {};
   p.gaussian_ksize = 4;
-  CHECK_THROWS_WITH(HardwareNotchDetectord(CameraModeld(), kCam, 0.001, p), StartsWith("params.gaussian_ksize"));
+  CHECK_THROWS_WITH(HardwareNotchDetectord(CameraModeld(), kCam, 0.001, p),
+                    StartsWith("params.gaussian_ksize"));
   Posed bad = kCam;
   bad.translation().x() = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH(HardwareNotchDetectord(CameraModeld(), bad, 0.001), StartsWith("world_T_camera"));
@@ -108,8 +109,10 @@ TEMPLATE_TEST_CASE("drawn notches are found at their sub-pixel outer edge and de
   // Thesis 4.3 dimensions: notch-to-notch thickness, length across, height.
   REQUIRE(out.stacks.size() == drawn.size());
   for (std::size_t i = 1; i < out.stacks.size(); ++i)
-    CHECK_THAT(double(out.stacks[i].thickness), WithinAbs(double(out.notches[i - 1].world.y() - out.notches[i].world.y()), 1e-9));
-  CHECK_THAT(double(out.stacks[1].thickness), WithinAbs((expected_u(drawn[5]) - expected_u(drawn[4])) * kTopDepth / 640.0, 2e-4));
+    CHECK_THAT(double(out.stacks[i].thickness),
+               WithinAbs(double(out.notches[i - 1].world.y() - out.notches[i].world.y()), 1e-9));
+  CHECK_THAT(double(out.stacks[1].thickness),
+             WithinAbs((expected_u(drawn[5]) - expected_u(drawn[4])) * kTopDepth / 640.0, 2e-4));
   CHECK_THAT(double(out.stacks[0].height), WithinAbs(0.105, 3e-4));
   CHECK_THAT(double(out.stacks[0].length), WithinAbs(172 * kTopDepth / 640.0, 2e-3));
   // Stack 0 from the line's leading end (column 1129.5 → y = 489.5·Z/f) to notch 0's upstream face.
@@ -123,7 +126,8 @@ TEST_CASE("filtering only the scan band gives exactly the whole-ROI result", "[d
   const auto f = test::draw_frame(notches_at({300, 480, 650, 830, 1000}), 150, 1130, 6.0, 11);
   HardwareNotchParams band_p, whole_p;
   whole_p.filter_whole_roi = true;
-  HardwareNotchDetectord band(CameraModeld(), kCam, 0.001, band_p), whole(CameraModeld(), kCam, 0.001, whole_p);
+  HardwareNotchDetectord band(CameraModeld(), kCam, 0.001, band_p),
+      whole(CameraModeld(), kCam, 0.001, whole_p);
   NotchDetectiond a, b;
   REQUIRE(band.detect(f.color, f.depth, a) == DetectionStatus::Ok);
   REQUIRE(whole.detect(f.color, f.depth, b) == DetectionStatus::Ok);

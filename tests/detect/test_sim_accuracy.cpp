@@ -11,7 +11,8 @@ using namespace stackpick;
 
 using test::Score;
 
-TEST_CASE("Table 6.1 lighting: 6 illuminance levels x 4 line positions, sub-0.3 mm", "[detect][sim][accuracy]") {
+TEST_CASE("Table 6.1 lighting: 6 illuminance levels x 4 line positions, sub-0.3 mm",
+          "[detect][sim][accuracy]") {
   const RgbdRenderer renderer;  // the reference camera, auto exposure
   Score all;
   std::printf("\nillum (lux) | along-belt error |e| mean / max (mm) at positions t = 0, 2, 4, 6 s | found\n");
@@ -28,11 +29,10 @@ TEST_CASE("Table 6.1 lighting: 6 illuminance levels x 4 line positions, sub-0.3 
     std::printf(" | %d/%d\n", row.found, row.truth);
     all.add(row);
   }
-  std::printf("all: %d/%d found, %d false, mean %.3f mm, max %.3f mm\n", all.found, all.truth, all.false_notches,
-              all.mean(), all.max_abs);
+  std::printf("all: %d/%d found, %d false, mean %.3f mm, max %.3f mm\n", all.found, all.truth,
+              all.false_notches, all.mean(), all.max_abs);
   CHECK(all.found == all.truth);
   CHECK(all.false_notches == 0);
   CHECK(all.mean() <= 0.3);
   CHECK(all.max_abs <= 1.0);
 }
-

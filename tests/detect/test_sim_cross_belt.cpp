@@ -13,7 +13,8 @@
 
 using namespace stackpick;
 
-TEST_CASE("cross-belt position under D455-like distortion: every notch within 0.5 mm", "[detect][sim][accuracy]") {
+TEST_CASE("cross-belt position under D455-like distortion: every notch within 0.5 mm",
+          "[detect][sim][accuracy]") {
   CameraIntrinsicsd k;
   k.model = DistortionModel::PlumbBob;
   k.coeffs = {{-0.055, 0.065, 0.0005, 0.0008, -0.021}};  // as tests/detect/test_sim_harder.cpp

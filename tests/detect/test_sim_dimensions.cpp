@@ -40,10 +40,13 @@ TEST_CASE("stack length, height and thickness match the simulator's truth", "[de
   add("camera beyond the far face (x = 0.95 m)").pose.translation().x() = 0.95;
   {
     Case& c = add("tilt 3 deg, roll 2 deg");
-    c.pose.linear() = c.pose.linear() * Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+    c.pose.linear() = c.pose.linear() *
+                      Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
                       Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   }
-  std::printf("\nscene                                   | length error (mm) | height error (mm) | max thickness error (mm)\n");
+  std::printf(
+      "\nscene                                   | length error (mm) | height error (mm) | max thickness "
+      "error (mm)\n");
   for (const Case& c : cases) {
     const RgbdRenderer r(CameraIntrinsicsd{}, c.pose);
     const RgbdFrame f = r.render(c.scene, 1.0, 21);
@@ -59,9 +62,11 @@ TEST_CASE("stack length, height and thickness match the simulator's truth", "[de
       for (std::size_t j = 1; j < f.truth.notches.size(); ++j)
         if (std::abs(out.notches[i].world.y() - f.truth.notches[j].world.y()) < 0.005 &&
             std::abs(out.notches[i - 1].world.y() - f.truth.notches[j - 1].world.y()) < 0.005)
-          worst_thickness = std::max(worst_thickness, std::abs(double(out.stacks[i].thickness) - f.truth.stacks[j].thickness));
-    std::printf("%-39s | %17.2f | %17.2f | %.2f\n", c.name.c_str(), 1e3 * (double(out.stacks[0].length) - length),
-                1e3 * (double(out.stacks[0].height) - height), 1e3 * worst_thickness);
+          worst_thickness = std::max(worst_thickness,
+                                     std::abs(double(out.stacks[i].thickness) - f.truth.stacks[j].thickness));
+    std::printf("%-39s | %17.2f | %17.2f | %.2f\n", c.name.c_str(),
+                1e3 * (double(out.stacks[0].length) - length), 1e3 * (double(out.stacks[0].height) - height),
+                1e3 * worst_thickness);
     CAPTURE(c.name);
     for (const auto& s : out.stacks) {
       CHECK_THAT(double(s.length), WithinAbs(length, 2e-3));

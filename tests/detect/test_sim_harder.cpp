@@ -48,7 +48,8 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
   }
   {
     Case& c = add("tilt 3 deg, roll 2 deg");
-    c.pose.linear() = c.pose.linear() * Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+    c.pose.linear() = c.pose.linear() *
+                      Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
                       Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   }
   {
@@ -66,7 +67,8 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
   }
   {
     Case& c = add("mixed colours");
-    c.scene.line.stack_colors = {{0.80, 0.82, 0.83}, {0.45, 0.62, 0.75}, {0.62, 0.34, 0.16}, {0.3, 0.7, 0.35}};
+    c.scene.line.stack_colors = {
+        {0.80, 0.82, 0.83}, {0.45, 0.62, 0.75}, {0.62, 0.34, 0.16}, {0.3, 0.7, 0.35}};
   }
   {
     Case& c = add("bright belt");
@@ -83,15 +85,16 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
     const RgbdRenderer r(c.k, c.pose, c.color);
     Score s;
     // Under the sanitizers one frame per scene (the same code paths, half the renders).
-    const std::vector<double> times = test::kSanitized ? std::vector<double>{0.0} : std::vector<double>{0.0, 3.0};
+    const std::vector<double> times =
+        test::kSanitized ? std::vector<double>{0.0} : std::vector<double>{0.0, 3.0};
     for (double t : times) s.add(test::render_and_score(c.scene, r, t, 7 + std::uint64_t(t)));
     if (c.met) {  // the bar holds on each such scene, not only on their sum
       CHECK(double(s.found) >= 0.98 * double(s.truth));
       CHECK(s.false_notches == 0);
       CHECK(s.mean() <= 0.5);
     }
-    std::printf("%-27s | %2d/%2d | %5d | %.2f / %.2f%s\n", c.name.c_str(), s.found, s.truth, s.false_notches, s.mean(),
-                s.max_abs, c.met ? "" : "   (known shortfall, docs/detection.md)");
+    std::printf("%-27s | %2d/%2d | %5d | %.2f / %.2f%s\n", c.name.c_str(), s.found, s.truth, s.false_notches,
+                s.mean(), s.max_abs, c.met ? "" : "   (known shortfall, docs/detection.md)");
     all.add(s);
     if (c.met) met.add(s);
   }

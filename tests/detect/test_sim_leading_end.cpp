@@ -33,9 +33,11 @@ TEST_CASE("stack 0 thickness from the leading end: within 1.5 mm in view, trunca
     const double xc = L.center_x;
     const auto top = r.color_camera().project(camera_T_world * Eigen::Vector3d(xc, lead, L.envelope_height));
     const auto foot = r.color_camera().project(camera_T_world * Eigen::Vector3d(xc, lead, 0.0));
-    const bool visible = top && foot && std::min(top->x(), foot->x()) > 60 && std::max(top->x(), foot->x()) < width - 60;
+    const bool visible =
+        top && foot && std::min(top->x(), foot->x()) > 60 && std::max(top->x(), foot->x()) < width - 60;
     const bool gone = !top || top->x() < 0 || top->x() >= width;
-    const double truth = L.envelopes_per_stack * L.envelope_thickness;  // leading face to notch 0's upstream face
+    const double truth =
+        L.envelopes_per_stack * L.envelope_thickness;  // leading face to notch 0's upstream face
     std::printf("leading face at y %.2f m: thickness %.2f mm (truth %.2f), truncated %d%s\n", lead,
                 1e3 * out.stacks[0].thickness, 1e3 * truth, int(out.stacks[0].truncated),
                 visible ? "" : (gone ? "  (end out of view)" : "  (end at the border: not asserted)"));

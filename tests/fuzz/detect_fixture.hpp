@@ -25,7 +25,8 @@ inline stackpick::CameraFile fixture_camera(int w = kFixtureWidth, int h = kFixt
 }
 
 /// The frame; @p shift moves the notches downstream (+u) by whole pixels.
-inline void fixture_frame(int shift, cv::Mat& color, cv::Mat& depth, int w = kFixtureWidth, int h = kFixtureHeight) {
+inline void fixture_frame(int shift, cv::Mat& color, cv::Mat& depth, int w = kFixtureWidth,
+                          int h = kFixtureHeight) {
   color = cv::Mat(h, w, CV_8UC3, cv::Scalar(40, 40, 42));
   depth = cv::Mat(h, w, CV_16UC1, cv::Scalar(1000));
   const int top = h / 2 + 4, notch_h = std::max(3, (6 * w) / 64 + 1);
@@ -34,7 +35,8 @@ inline void fixture_frame(int shift, cv::Mat& color, cv::Mat& depth, int w = kFi
   cv::rectangle(depth, line, cv::Scalar(895), cv::FILLED);
   for (int k = 1; k <= 3; ++k) {
     const int u = (k * w) / 4 - 8 + shift;
-    cv::rectangle(color, cv::Rect(u, top - notch_h, std::max(2, w / 13), notch_h), cv::Scalar(215, 220, 222), cv::FILLED);
+    cv::rectangle(color, cv::Rect(u, top - notch_h, std::max(2, w / 13), notch_h), cv::Scalar(215, 220, 222),
+                  cv::FILLED);
   }
   cv::Mat noise(color.size(), CV_8UC3);
   cv::theRNG().state = 1234u + unsigned(shift);

@@ -24,8 +24,8 @@ void check_intrinsics(const stackpick::CameraIntrinsicsd& k) {
 }
 
 bool same(const stackpick::CameraIntrinsicsd& a, const stackpick::CameraIntrinsicsd& b) {
-  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy &&
-         a.model == b.model && a.coeffs == b.coeffs;
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.model == b.model && a.coeffs == b.coeffs;
 }
 
 }  // namespace
@@ -37,7 +37,8 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size > 8192) return -1;
-  if (stackpick_fuzz::opencv_yaml_hang_suspect(data, size)) return -1;  // camera files are a few hundred bytes
+  if (stackpick_fuzz::opencv_yaml_hang_suspect(data, size))
+    return -1;  // camera files are a few hundred bytes
   auto& s = stackpick_fuzz::scratch();
   const std::string path = s.write("camera", data, size);
   stackpick::CameraFile cam;
@@ -60,7 +61,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const stackpick::CameraFile back = stackpick::load_camera_file(out);
   STACKPICK_FUZZ_REQUIRE(same(cam.intrinsics, back.intrinsics));
   STACKPICK_FUZZ_REQUIRE(cam.depth_scale == back.depth_scale);
-  STACKPICK_FUZZ_REQUIRE((cam.world_T_camera.matrix() - back.world_T_camera.matrix()).cwiseAbs().maxCoeff() < 1e-9);
+  STACKPICK_FUZZ_REQUIRE((cam.world_T_camera.matrix() - back.world_T_camera.matrix()).cwiseAbs().maxCoeff() <
+                         1e-9);
   STACKPICK_FUZZ_REQUIRE(back.depth_intrinsics.has_value() == cam.depth_intrinsics.has_value());
   if (cam.depth_intrinsics) STACKPICK_FUZZ_REQUIRE(same(*cam.depth_intrinsics, *back.depth_intrinsics));
   return 0;

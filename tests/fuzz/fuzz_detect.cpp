@@ -57,7 +57,8 @@ Detector* detector_for(const Key& key) {
   p.roi = cv::Rect(roi[0], roi[1], roi[2], roi[3]);
   try {
     const stackpick::CameraModeld model(k);
-    auto d = std::make_unique<Detector>(model, stackpick::CameraFile::default_world_T_camera(), scales[scale & 3], p);
+    auto d = std::make_unique<Detector>(model, stackpick::CameraFile::default_world_T_camera(),
+                                        scales[scale & 3], p);
     return cache.emplace(key, std::move(d)).first->second.get();
   } catch (const stackpick::InvalidArgument&) {
     if (refused.size() > 4096) refused.clear();
@@ -125,6 +126,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     STACKPICK_FUZZ_REQUIRE(std::isfinite(s.thickness) && std::isfinite(s.length) && std::isfinite(s.height));
   }
   const auto& b = out.envelope_box;
-  STACKPICK_FUZZ_REQUIRE(std::isfinite(b.top_height) && std::isfinite(b.support_height) && b.top_normal.allFinite());
+  STACKPICK_FUZZ_REQUIRE(std::isfinite(b.top_height) && std::isfinite(b.support_height) &&
+                         b.top_normal.allFinite());
   return 0;
 }

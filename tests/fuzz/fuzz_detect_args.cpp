@@ -44,7 +44,8 @@ void write_fixtures(const stackpick_fuzz::Scratch& s) {
   std::string csv = "timestamp,color,depth\n";
   for (int i = 0; i < 3; ++i) {
     sf::fixture_frame(i, c, z);
-    const std::string cn = "seq_color_" + std::to_string(i) + ".png", dn = "seq_depth_" + std::to_string(i) + ".png";
+    const std::string cn = "seq_color_" + std::to_string(i) + ".png",
+                      dn = "seq_depth_" + std::to_string(i) + ".png";
     ok = ok && cv::imwrite(s.path(cn), c) && cv::imwrite(s.path(dn), z);
     csv += std::to_string(0.1 * i) + "," + cn + "," + dn + "\n";
   }
@@ -54,15 +55,14 @@ void write_fixtures(const stackpick_fuzz::Scratch& s) {
   s.write("bad_row.csv", "timestamp,color,depth\nzero,color.png,depth.png\n");
   s.write("missing_image.csv", "timestamp,color,depth\n0,nothere.png,depth.png\n");
   s.write("camera_no_matrix.yaml", "%YAML:1.0\n---\nimage_width: 96\nimage_height: 64\ndepth_scale: 0.001\n");
-  s.write("params.yaml", "%YAML:1.0\n---\nhardware:\n  side_clip_px: 4\n  gamma: 2.2\nedges:\n  max_pair_distance_px: 20\n");
+  s.write("params.yaml",
+          "%YAML:1.0\n---\nhardware:\n  side_clip_px: 4\n  gamma: 2.2\nedges:\n  max_pair_distance_px: 20\n");
   s.write("params_roi.yaml", "%YAML:1.0\n---\nroi: [0, 0, 40, 40]\n");
   s.write("params_unknown.yaml", "%YAML:1.0\n---\nhardware:\n  bilateral_size: 9\n");
   s.write("params_bad.yaml", "%YAML:1.0\n---\nhardware:\n  gaussian_ksize: 4\n");
 }
 
-bool one_line(const std::string& s) {
-  return !s.empty() && s.back() == '\n' && s.find('\n') == s.size() - 1;
-}
+bool one_line(const std::string& s) { return !s.empty() && s.back() == '\n' && s.find('\n') == s.size() - 1; }
 
 }  // namespace
 

@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string path = stackpick_fuzz::scratch().write("params", data, size);
   try {
     const ExampleDetectParams p = load_detect_params(path);
-    stackpick::validate(p.hw);     // must not throw: the loader validated
+    stackpick::validate(p.hw);  // must not throw: the loader validated
     stackpick::validate(p.edges);
   } catch (const stackpick::InvalidArgument& e) {
     STACKPICK_FUZZ_REQUIRE(e.argument().rfind(path, 0) == 0);

@@ -23,8 +23,8 @@ namespace stackpick_fuzz {
   std::abort();
 }
 
-#define STACKPICK_FUZZ_REQUIRE(cond) \
-  do {                               \
+#define STACKPICK_FUZZ_REQUIRE(cond)            \
+  do {                                          \
     if (!(cond)) ::stackpick_fuzz::fail(#cond); \
   } while (false)
 

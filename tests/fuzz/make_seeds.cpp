@@ -17,8 +17,8 @@
 namespace {
 
 std::vector<std::uint8_t> encode(const cv::Mat& color, const cv::Mat& depth, int focal_code) {
-  std::vector<std::uint8_t> b = {std::uint8_t(color.cols - 16), std::uint8_t(color.rows - 16), 0,
-                                 std::uint8_t(focal_code), 0, 0, 0, 0};
+  std::vector<std::uint8_t> b = {
+      std::uint8_t(color.cols - 16), std::uint8_t(color.rows - 16), 0, std::uint8_t(focal_code), 0, 0, 0, 0};
   for (int r = 0; r < color.rows; ++r)
     for (int i = 0; i < 3 * color.cols; ++i) b.push_back(color.ptr<std::uint8_t>(r)[i]);
   for (int r = 0; r < depth.rows; ++r)
@@ -54,10 +54,12 @@ int main(int argc, char** argv) {
       const auto bytes = encode(c, z, 22);  // focal 0.5 + 0.25 * 22 = 6 widths
       stackpick::NotchDetectiond d;
       hw.detect(c, z, d);
-      std::printf("%dx%d shift %d: hardware %s (%zu notches)", s.w, s.h, shift, to_string(d.status), d.notches.size());
+      std::printf("%dx%d shift %d: hardware %s (%zu notches)", s.w, s.h, shift, to_string(d.status),
+                  d.notches.size());
       edges.detect(c, z, d);
       std::printf(", edges %s (%zu notches)\n", to_string(d.status), d.notches.size());
-      const std::string name = "frame_" + std::to_string(s.w) + "x" + std::to_string(s.h) + "_" + std::to_string(shift);
+      const std::string name =
+          "frame_" + std::to_string(s.w) + "x" + std::to_string(s.h) + "_" + std::to_string(shift);
       for (const char* sub : {"detect_hw", "detect_edges"}) {
         std::ofstream out(dir + "/" + sub + "/" + name, std::ios::binary);
         out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));

@@ -13,9 +13,12 @@ TEST_CASE("Ad(T1 T2) = Ad(T1) Ad(T2) and Ad(T^-1) = Ad(T)^-1", "[geometry][adjoi
   double worst_product = 0, worst_inverse = 0;
   for (int i = 0; i < 100000; ++i) {
     const Posed T1 = rng.pose(), T2 = rng.pose();
-    worst_product = std::max(worst_product, (adjoint(Posed(T1 * T2)) - adjoint(T1) * adjoint(T2)).cwiseAbs().maxCoeff());
-    worst_inverse = std::max(worst_inverse,
-        (adjoint(Posed(T1.inverse(Eigen::Isometry))) * adjoint(T1) - Matrix6<double>::Identity()).cwiseAbs().maxCoeff());
+    worst_product =
+        std::max(worst_product, (adjoint(Posed(T1 * T2)) - adjoint(T1) * adjoint(T2)).cwiseAbs().maxCoeff());
+    worst_inverse = std::max(worst_inverse, (adjoint(Posed(T1.inverse(Eigen::Isometry))) * adjoint(T1) -
+                                             Matrix6<double>::Identity())
+                                                .cwiseAbs()
+                                                .maxCoeff());
   }
   CHECK(worst_product < 1e-13);
   CHECK(worst_inverse < 1e-13);
@@ -50,12 +53,14 @@ TEST_CASE("the adjoint is the derivative of a moving frame (finite difference)",
     const Eigen::Matrix4d Tp = (a_T_b * exp_se3(Twistd(V_b * h))).matrix();
     const Eigen::Matrix4d Tm = (a_T_b * exp_se3(Twistd(V_b * -h))).matrix();
     const Eigen::Matrix4d X = (Tp - Tm) / (2 * h) * a_T_b.inverse(Eigen::Isometry).matrix();
-    const Vector6<double> numeric = (Vector6<double>() << X.topRightCorner<3, 1>(), vee(X.topLeftCorner<3, 3>())).finished();
+    const Vector6<double> numeric =
+        (Vector6<double>() << X.topRightCorner<3, 1>(), vee(X.topLeftCorner<3, 3>())).finished();
     REQUIRE((numeric - transform_twist(a_T_b, V_b).coeffs()).norm() < 1e-7);
   }
 }
 
-TEMPLATE_TEST_CASE("rotate_twist keeps the reference point, float and double", "[geometry][adjoint]", float, double) {
+TEMPLATE_TEST_CASE("rotate_twist keeps the reference point, float and double", "[geometry][adjoint]", float,
+                   double) {
   using S = TestType;
   const Matrix3<S> R = Eigen::AngleAxis<S>(S(0.5) * pi<S>, Vector3<S>::UnitZ()).toRotationMatrix();
   const Twist<S> V(Vector3<S>(S(1), S(0), S(0)), Vector3<S>(S(0), S(0), S(2)));

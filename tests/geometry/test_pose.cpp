@@ -44,10 +44,7 @@ TEST_CASE("bad rotations and translations are refused with the argument's name",
 
 TEST_CASE("pose_from_matrix checks the homogeneous row and re-orthonormalises", "[geometry][pose]") {
   Eigen::Matrix4d M;
-  M << 0, 1, 0, 0.80,
-       1, 0, 0, 0.0,
-       0, 0, -1, 1.0,
-       0, 0, 0, 1;
+  M << 0, 1, 0, 0.80, 1, 0, 0, 0.0, 0, 0, -1, 1.0, 0, 0, 0, 1;
   const Posed T = pose_from_matrix(M, "world_T_camera");
   CHECK((T.matrix() - M).norm() < 1e-15);
   // Print rounding (7 digits of cos/sin 30°) is accepted and cleaned up.
@@ -73,7 +70,7 @@ TEST_CASE("Twist layout is linear then angular", "[geometry][twist]") {
 }
 
 TEST_CASE("the version header matches the project version", "[core]") {
-  CHECK(std::string(version_string) ==
-        std::to_string(STACKPICK_VERSION_MAJOR) + "." + std::to_string(STACKPICK_VERSION_MINOR) + "." +
-            std::to_string(STACKPICK_VERSION_PATCH));
+  CHECK(std::string(version_string) == std::to_string(STACKPICK_VERSION_MAJOR) + "." +
+                                           std::to_string(STACKPICK_VERSION_MINOR) + "." +
+                                           std::to_string(STACKPICK_VERSION_PATCH));
 }

@@ -49,8 +49,8 @@ TEST_CASE("log_so3 inverts exp_so3 to 1e-12 including rotations near pi", "[geom
 }
 
 TEST_CASE("log_so3 of exact half turns", "[geometry][so3]") {
-  const Eigen::Vector3d axes[] = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(),
-                                  Eigen::Vector3d(1, 1, 1).normalized()};
+  const Eigen::Vector3d axes[] = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                                  Eigen::Vector3d::UnitZ(), Eigen::Vector3d(1, 1, 1).normalized()};
   for (const Eigen::Vector3d& axis : axes) {
     const Eigen::Matrix3d R = Eigen::AngleAxisd(pi<double>, axis).toRotationMatrix();
     const Eigen::Vector3d w = log_so3(R);
@@ -102,7 +102,8 @@ TEST_CASE("exp and log reject bad input naming the argument", "[geometry][errors
   const double nan = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH(exp_so3(Eigen::Vector3d(nan, 0, 0)), Catch::Matchers::StartsWith("w:"));
   CHECK_THROWS_AS(exp_se3(Twistd(Eigen::Vector3d(0, std::numeric_limits<double>::infinity(), 0),
-                                 Eigen::Vector3d::Zero())), InvalidArgument);
+                                 Eigen::Vector3d::Zero())),
+                  InvalidArgument);
   Eigen::Matrix3d not_rotation = Eigen::Matrix3d::Identity();
   not_rotation(0, 1) = 0.01;
   CHECK_THROWS_WITH(log_so3(not_rotation), Catch::Matchers::StartsWith("R: rotation is not orthonormal"));

@@ -26,8 +26,8 @@ Eigen::Matrix<S, 6, 1> random_q(test::Random& rng, double range = pi<double>) {
 // Central-difference Jacobian of FK in the base frame: v from positions, ω from the
 // log of the base-frame rotation difference R(q+h)·R(q−h)ᵀ.
 template <int N>
-Eigen::Matrix<double, 6, N> numeric_jacobian(const SerialChain<N, double>& chain, const Eigen::Matrix<double, N, 1>& q,
-                                             double h = 1e-6) {
+Eigen::Matrix<double, 6, N> numeric_jacobian(const SerialChain<N, double>& chain,
+                                             const Eigen::Matrix<double, N, 1>& q, double h = 1e-6) {
   Eigen::Matrix<double, 6, N> J;
   for (int i = 0; i < N; ++i) {
     Eigen::Matrix<double, N, 1> qp = q, qm = q;
@@ -87,7 +87,8 @@ TEST_CASE("UR10 hand-computed poses", "[kinematics]") {
     const Posed T0 = ur.forward(UrChain::JointVector::Zero());
     const Posed T = ur.forward(q);
     CHECK((T.translation() - T0.translation()).norm() < 1e-15);
-    const Eigen::Matrix3d expected = T0.linear() * Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d expected =
+        T0.linear() * Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     CHECK((T.linear() - expected).cwiseAbs().maxCoeff() < 1e-15);
   }
 }
@@ -176,9 +177,11 @@ TEMPLATE_TEST_CASE("float chain agrees with double", "[kinematics]", float, doub
     Pose<S> T;
     typename SerialChain<6, S>::Jacobian J;
     c.forward_and_jacobian(qs, T, J);
-    REQUIRE((T.matrix().template cast<double>() - d.forward(qs.template cast<double>()).matrix()).cwiseAbs().maxCoeff() <
+    REQUIRE((T.matrix().template cast<double>() - d.forward(qs.template cast<double>()).matrix())
+                .cwiseAbs()
+                .maxCoeff() < double(tol));
+    REQUIRE((J.template cast<double>() - d.jacobian(qs.template cast<double>())).cwiseAbs().maxCoeff() <
             double(tol));
-    REQUIRE((J.template cast<double>() - d.jacobian(qs.template cast<double>())).cwiseAbs().maxCoeff() < double(tol));
   }
 }
 
@@ -189,10 +192,13 @@ TEST_CASE("UR presets carry the data-sheet limits", "[kinematics]") {
     CHECK(c->limits().lower.isApprox(-2 * pi<double> * UrChain::JointVector::Ones()));
     CHECK(c->limits().upper.isApprox(2 * pi<double> * UrChain::JointVector::Ones()));
   }
-  CHECK(u10.limits().max_velocity.isApprox((UrChain::JointVector() << 120, 120, 180, 180, 180, 180).finished() * deg));
-  CHECK(u10e.limits().max_velocity.isApprox((UrChain::JointVector() << 120, 120, 180, 180, 180, 180).finished() * deg));
+  CHECK(u10.limits().max_velocity.isApprox(
+      (UrChain::JointVector() << 120, 120, 180, 180, 180, 180).finished() * deg));
+  CHECK(u10e.limits().max_velocity.isApprox(
+      (UrChain::JointVector() << 120, 120, 180, 180, 180, 180).finished() * deg));
   CHECK(u5.limits().max_velocity.isApprox(UrChain::JointVector::Constant(180 * deg)));
-  CHECK(u3.limits().max_velocity.isApprox((UrChain::JointVector() << 180, 180, 180, 360, 360, 360).finished() * deg));
+  CHECK(u3.limits().max_velocity.isApprox(
+      (UrChain::JointVector() << 180, 180, 180, 360, 360, 360).finished() * deg));
   CHECK(u10.within_limits(UrChain::JointVector::Zero()));
   UrChain::JointVector q = UrChain::JointVector::Zero();
   q(3) = 7.0;
@@ -238,10 +244,12 @@ TEST_CASE("Bad chain input throws InvalidArgument naming the field", "[kinematic
   CHECK(c.flange_T_tool().isApprox(Posed::Identity()));
 }
 
-TEMPLATE_TEST_CASE("Planar 3R chain: FK and Jacobian equal the textbook closed form", "[kinematics]", float, double) {
+TEMPLATE_TEST_CASE("Planar 3R chain: FK and Jacobian equal the textbook closed form", "[kinematics]", float,
+                   double) {
   using S = TestType;
   const S l1 = S(0.5), l2 = S(0.4), l3 = S(0.25);
-  const std::array<DhParameters<S>, 3> dh = {{{l1, S(0), S(0), S(0)}, {l2, S(0), S(0), S(0)}, {l3, S(0), S(0), S(0)}}};
+  const std::array<DhParameters<S>, 3> dh = {
+      {{l1, S(0), S(0), S(0)}, {l2, S(0), S(0), S(0)}, {l3, S(0), S(0), S(0)}}};
   JointLimits<3, S> lim;
   lim.lower.setConstant(-S(4));
   lim.upper.setConstant(S(4));
@@ -258,7 +266,9 @@ TEMPLATE_TEST_CASE("Planar 3R chain: FK and Jacobian equal the textbook closed f
                        l1 * std::sin(t1) + l2 * std::sin(t12) + l3 * std::sin(t123), S(0));
     const Pose<S> T = chain.forward(q);
     REQUIRE((T.translation() - p).norm() < tol);
-    REQUIRE((T.linear() - Eigen::AngleAxis<S>(t123, Vector3<S>::UnitZ()).toRotationMatrix()).cwiseAbs().maxCoeff() < tol);
+    REQUIRE((T.linear() - Eigen::AngleAxis<S>(t123, Vector3<S>::UnitZ()).toRotationMatrix())
+                .cwiseAbs()
+                .maxCoeff() < tol);
     Eigen::Matrix<S, 6, 3> J = Eigen::Matrix<S, 6, 3>::Zero();
     const S x3 = l3 * std::cos(t123), y3 = l3 * std::sin(t123);
     const S x2 = x3 + l2 * std::cos(t12), y2 = y3 + l2 * std::sin(t12);

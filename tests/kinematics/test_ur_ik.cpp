@@ -40,7 +40,8 @@ Posed gripper() {
 
 }  // namespace
 
-TEST_CASE("IK round trip over all solutions to 1e-10, every preset, with and without a tool", "[kinematics][ik]") {
+TEST_CASE("IK round trip over all solutions to 1e-10, every preset, with and without a tool",
+          "[kinematics][ik]") {
   test::Random rng(501);
   const UrChain presets[] = {ur3(), ur5(), ur10(), ur10e()};
   double worst = 0.0;
@@ -137,7 +138,8 @@ TEST_CASE("ik_nearest returns the seed's own configuration, 2pi choice included"
   CHECK(ik_solutions(chain, chain.forward(q)).size() == 8);
 }
 
-TEST_CASE("ik_nearest is the minimum over all solutions and all their 2pi-equivalents in the limits", "[kinematics][ik]") {
+TEST_CASE("ik_nearest is the minimum over all solutions and all their 2pi-equivalents in the limits",
+          "[kinematics][ik]") {
   // Brute force: every solution of solve(), every joint shifted by −4π..4π, kept when
   // inside the limits; the distance to the seed is minimised over all combinations.
   const UrChain chain = ur10();
@@ -169,7 +171,8 @@ TEST_CASE("ik_nearest is the minimum over all solutions and all their 2pi-equiva
   }
 }
 
-TEST_CASE("Sampled long linear moves stay joint-continuous with ik_nearest (no 2pi wrist flips)", "[kinematics][ik]") {
+TEST_CASE("Sampled long linear moves stay joint-continuous with ik_nearest (no 2pi wrist flips)",
+          "[kinematics][ik]") {
   UrChain chain = ur10();
   // A suction gripper 0.2 m out along the flange axis, turned 0.3 rad about it.
   chain.set_tool(make_pose(exp_so3(Eigen::Vector3d(0, 0, 0.3)), Eigen::Vector3d(0, 0, 0.2), "gripper"));
@@ -215,7 +218,8 @@ TEST_CASE("Sampled long linear moves stay joint-continuous with ik_nearest (no 2
       max_step = std::max(max_step, (*next - q).cwiseAbs().maxCoeff());
       // The principal-value answer of the same branch jumps by 2π here.
       for (const auto& c : ik.solve(T))
-        if (angular_distance<double>(c, *next) < 1e-9 && (c - *next).cwiseAbs().maxCoeff() > 1.0) crossed = true;
+        if (angular_distance<double>(c, *next) < 1e-9 && (c - *next).cwiseAbs().maxCoeff() > 1.0)
+          crossed = true;
       q = *next;
     }
     // 1 mm steps away from singularities move no joint by more than a few mrad.
@@ -316,7 +320,8 @@ TEST_CASE("Joint limits: solutions outside are dropped or wrapped inside", "[kin
     for (const auto& f : full) {
       bool fits = true;
       for (int i = 0; i < 6; ++i)
-        fits = fits && detail::kin::nearest_equivalent<double>(f(i), 0.0, lim.lower(i), lim.upper(i)).has_value();
+        fits = fits &&
+               detail::kin::nearest_equivalent<double>(f(i), 0.0, lim.lower(i), lim.upper(i)).has_value();
       expected += fits;
     }
     REQUIRE(all.size() == expected);

@@ -87,12 +87,15 @@ TEMPLATE_TEST_CASE("blend: a single move is its rest-to-rest trapezoid", "[blend
   CHECK(out.duration < T + dt);
   const S tol = std::is_same<S, float>::value ? S(2e-5) : S(1e-12);
   for (int i = 0; i + 1 < n; ++i)  // on the grid: exactly the trapezoid's samples
-    CHECK((out.q[static_cast<std::size_t>(i)] - m.q[static_cast<std::size_t>(i)]).cwiseAbs().maxCoeff() <= tol);
+    CHECK((out.q[static_cast<std::size_t>(i)] - m.q[static_cast<std::size_t>(i)]).cwiseAbs().maxCoeff() <=
+          tol);
   CHECK(out.q.back() == b);
   S vr, ar;
   ratios(a, out, vmax, amax, dt, vr, ar);
   CHECK(vr <= S(1) + S(1e-4));
-  CHECK(ar <= S(1) + (std::is_same<S, float>::value ? S(0.05) : S(1e-9)));  // float: second differences of rounded positions
+  CHECK(ar <= S(1) + (std::is_same<S, float>::value
+                          ? S(0.05)
+                          : S(1e-9)));  // float: second differences of rounded positions
   REQUIRE(out.end_time.size() == 1);
   CHECK(out.end_time[0] == out.duration);
   CHECK(out.overlap.empty());
@@ -121,7 +124,8 @@ TEST_CASE("blend: two collinear trapezoids overlapped by their ramp are one trap
     REQUIRE(whole.duration() == Approx(1.8));
     double worst = 0;
     for (std::size_t i = 0; i < out.q.size(); ++i)
-      worst = std::max(worst, (out.q[i] - (q0 + 1.6 * u * whole.evaluate(out.time[i]).s)).cwiseAbs().maxCoeff());
+      worst =
+          std::max(worst, (out.q[i] - (q0 + 1.6 * u * whole.evaluate(out.time[i]).s)).cwiseAbs().maxCoeff());
     CHECK(worst < 1e-9);
     // the hand-over is the middle of the overlap window
     CHECK(out.end_time[0] == Approx(1.1).margin(1e-9));
@@ -244,11 +248,14 @@ TEST_CASE("blend: malformed input is a status, bad parameters throw", "[blend]")
   const auto a = movej(q0, q1, vmax, 5.0, dt);
   auto b = movej(q1, q0, vmax, 5.0, dt);
   CHECK(blend_moves<double, 6>({}, {}, vmax).status == BlendStatus::InvalidInput);
-  CHECK(blend_moves<double, 6>({a, b}, {}, vmax).status == BlendStatus::InvalidInput);       // one bound per waypoint
-  CHECK(blend_moves<double, 6>({a, b}, {-0.1}, vmax).status == BlendStatus::InvalidInput);   // negative bound
-  CHECK(blend_moves<double, 6>({a, a}, {0.1}, vmax).status == BlendStatus::InvalidInput);    // a gap between the moves
+  CHECK(blend_moves<double, 6>({a, b}, {}, vmax).status ==
+        BlendStatus::InvalidInput);  // one bound per waypoint
+  CHECK(blend_moves<double, 6>({a, b}, {-0.1}, vmax).status == BlendStatus::InvalidInput);  // negative bound
+  CHECK(blend_moves<double, 6>({a, a}, {0.1}, vmax).status ==
+        BlendStatus::InvalidInput);  // a gap between the moves
   b.time[1] = b.time[0];
-  CHECK(blend_moves<double, 6>({a, b}, {0.1}, vmax).status == BlendStatus::InvalidInput);    // non-increasing time
+  CHECK(blend_moves<double, 6>({a, b}, {0.1}, vmax).status ==
+        BlendStatus::InvalidInput);  // non-increasing time
   b = movej(q1, q0, vmax, 5.0, dt);
   b.q[3](2) = std::nan("");
   CHECK(blend_moves<double, 6>({a, b}, {0.1}, vmax).status == BlendStatus::InvalidInput);

@@ -48,7 +48,8 @@ TEST_CASE("profiles evaluated at non-finite or out-of-range times give the start
   check_clamped(DoubleSProfiled(0.5, 1.0, 10.0));
 }
 
-TEST_CASE("timed segments sampled at non-finite times return the start or end pose, finite", "[motion][errors]") {
+TEST_CASE("timed segments sampled at non-finite times return the start or end pose, finite",
+          "[motion][errors]") {
   const Posed a = Posed::Identity();
   Posed b = Posed::Identity();
   b.translation() << 0.3, -0.2, 0.1;
@@ -70,7 +71,8 @@ TEST_CASE("timed segments sampled at non-finite times return the start or end po
   std::vector<Posed> out(4);
   CHECK(seg.sample_poses(-1.0, out.data(), out.size()).status == SampleStatus::InvalidPeriod);
   CHECK(seg.sample_poses(kInf, out.data(), out.size()).status == SampleStatus::InvalidPeriod);
-  CHECK(seg.sample_poses(1e-12, out.data(), out.size()).status == SampleStatus::InvalidPeriod);  // > 1e8 samples
+  CHECK(seg.sample_poses(1e-12, out.data(), out.size()).status ==
+        SampleStatus::InvalidPeriod);  // > 1e8 samples
 }
 
 TEST_CASE("slerp of unit quaternions is finite at the antipode, at identity and for t outside [0, 1]",

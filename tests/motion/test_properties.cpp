@@ -25,7 +25,8 @@ Eigen::Quaterniond random_unit_quaternion(test::Random& rng) {
 
 }  // namespace
 
-TEST_CASE("slerp is a unit quaternion on the shortest great circle for random ends and t", "[motion][property]") {
+TEST_CASE("slerp is a unit quaternion on the shortest great circle for random ends and t",
+          "[motion][property]") {
   test::Random rng(1101);
   const int n = 1000000 / kScale;
   double worst_norm = 0, worst_split = 0;
@@ -102,7 +103,8 @@ TEST_CASE("circular arc samples lie on their circle, in its plane, between the e
       if (ang < -1e-9) ang += 2 * pi<double>;
       if (s == 1.0 && ang < 1e-6) ang = 2 * pi<double>;  // a full-circle-ish end wraps
       worst_angle = std::max(worst_angle, std::abs(ang - s * sweep));
-      worst_rot = std::max(worst_rot, (T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm());
+      worst_rot =
+          std::max(worst_rot, (T.linear().transpose() * T.linear() - Eigen::Matrix3d::Identity()).norm());
     }
   }
   CHECK(built == arcs);

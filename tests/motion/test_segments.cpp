@@ -41,7 +41,9 @@ Eigen::Vector3d numeric_omega(const Seg& seg, double t, double h) {
   return Eigen::Vector3d(W(2, 1) - W(1, 2), W(0, 2) - W(2, 0), W(1, 0) - W(0, 1)) / 2;
 }
 
-double rotation_error(const Eigen::Matrix3d& R) { return (R.transpose() * R - Eigen::Matrix3d::Identity()).norm(); }
+double rotation_error(const Eigen::Matrix3d& R) {
+  return (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
+}
 
 /// A random circular segment: centre, radius, plane, arc angle in (0.05, 2π − 0.05).
 CircularSegmentd random_arc(test::Random& rng, double& alpha) {
@@ -110,7 +112,8 @@ TEST_CASE("line and arc: twist and acceleration equal finite differences", "[mot
     for (int k = 0; k < 20; ++k) {
       const double t = rng.uniform(2 * h, traj.duration() - 2 * h);
       const CartesianSampled m = traj.sample(t), p = traj.sample(t + h), q = traj.sample(t - h);
-      const Eigen::Vector3d v_fd = (traj.pose(t + h).translation() - traj.pose(t - h).translation()) / (2 * h);
+      const Eigen::Vector3d v_fd =
+          (traj.pose(t + h).translation() - traj.pose(t - h).translation()) / (2 * h);
       REQUIRE((v_fd - m.twist.linear()).norm() < 1e-7);
       REQUIRE((numeric_omega(traj, t, h) - m.twist.angular()).norm() < 1e-7);
       // Double-S has continuous acceleration, so the difference of velocities is clean everywhere.
@@ -147,7 +150,8 @@ TEST_CASE("constant angular and linear speed under the thesis's constant profile
   }
 }
 
-TEST_CASE("arc: samples on the circle to 1e-12 m, through the interim point, exact ends", "[motion][segment]") {
+TEST_CASE("arc: samples on the circle to 1e-12 m, through the interim point, exact ends",
+          "[motion][segment]") {
   test::Random rng(325);
   double worst_radius = 0, worst_plane = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -170,9 +174,12 @@ TEST_CASE("arc: samples on the circle to 1e-12 m, through the interim point, exa
   // Interim mode passes through the interim point, here on a 270° arc.
   const Eigen::Vector3d c(0.8, 0.1, 0.3);
   const double r = 0.2;
-  auto on = [&](double phi) { return Eigen::Vector3d(c + r * Eigen::Vector3d(std::cos(phi), 0, std::sin(phi))); };
+  auto on = [&](double phi) {
+    return Eigen::Vector3d(c + r * Eigen::Vector3d(std::cos(phi), 0, std::sin(phi)));
+  };
   const Posed s = pose_at(on(0), Eigen::Matrix3d::Identity());
-  const Posed e = pose_at(on(1.5 * pi<double>), Eigen::Matrix3d(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitX())));
+  const Posed e =
+      pose_at(on(1.5 * pi<double>), Eigen::Matrix3d(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitX())));
   const CircularSegmentd big = CircularSegmentd::from_interim(s, on(0.9), e);
   CHECK_THAT(big.arc_angle(), WithinAbs(1.5 * pi<double>, 1e-12));
   CHECK_THAT(big.radius(), WithinAbs(r, 1e-15));
@@ -196,7 +203,8 @@ TEST_CASE("arc: equals the thesis's R_z form without its stray factor r", "[moti
   const Eigen::Vector3d Pe = Pc + r * Eigen::Vector3d(std::cos(1.4), std::sin(1.4), 0);
   const Eigen::Matrix3d R0 = Eigen::Matrix3d(Eigen::AngleAxisd(pi<double>, Eigen::Vector3d::UnitX()));
   const Eigen::Matrix3d R1 = Eigen::AngleAxisd(1.2, Eigen::Vector3d::UnitZ()) * R0;
-  const auto arc = time_constant_velocity(CircularSegmentd::from_centre(pose_at(Ps, R0), pose_at(Pe, R1), Pc), T);
+  const auto arc =
+      time_constant_velocity(CircularSegmentd::from_centre(pose_at(Ps, R0), pose_at(Pe, R1), Pc), T);
   const double theta = std::acos((Ps - Pc).dot(Pe - Pc) / (r * r));
   CHECK_THAT(arc.path().arc_angle(), WithinAbs(theta, 1e-12));
   CHECK((arc.path().normal() - Eigen::Vector3d::UnitZ()).norm() < 1e-15);
@@ -323,8 +331,9 @@ TEST_CASE("fixed-period sampling equals per-sample evaluation, ends included", "
       REQUIRE(all.status == SampleStatus::Ok);
       for (std::size_t k = 0; k < all.count; ++k) {
         const CartesianSampled ref = arc.sample(samples[k].time);
-        worst_twist = std::max(worst_twist, (samples[k].twist.coeffs() - ref.twist.coeffs()).norm() +
-                                                (samples[k].acceleration.coeffs() - ref.acceleration.coeffs()).norm());
+        worst_twist =
+            std::max(worst_twist, (samples[k].twist.coeffs() - ref.twist.coeffs()).norm() +
+                                      (samples[k].acceleration.coeffs() - ref.acceleration.coeffs()).norm());
       }
     }
   }
@@ -416,13 +425,13 @@ TEMPLATE_TEST_CASE("segments in float and double", "[motion][segment]", float, d
   CHECK(line.pose(line.duration()).matrix() == b.matrix());
   const Vector3<S> mid = line.pose(line.duration() / 2).translation();
   CHECK((mid - (a.translation() + b.translation()) / S(2)).norm() < tol * 10);
-  const CircularSegment<S> arc =
-      CircularSegment<S>::from_interim(a, Vector3<S>(S(0.7), S(0.1), S(0.5)), b);
+  const CircularSegment<S> arc = CircularSegment<S>::from_interim(a, Vector3<S>(S(0.7), S(0.1), S(0.5)), b);
   const auto timed = time_double_s(arc, CartesianLimits<S>{});
   std::vector<Pose<S>> out(timed.sample_count(S(0.001)));
   REQUIRE(timed.sample_poses(S(0.001), out.data(), out.size()).status == SampleStatus::Ok);
   S worst = 0;
-  for (const auto& T : out) worst = std::max(worst, std::abs((T.translation() - arc.centre()).norm() - arc.radius()));
+  for (const auto& T : out)
+    worst = std::max(worst, std::abs((T.translation() - arc.centre()).norm() - arc.radius()));
   CHECK(worst < tol * 10);
   CHECK(out.back().matrix() == b.matrix());
 }
@@ -439,11 +448,12 @@ TEST_CASE("for_each_pose and sample_poses agree under every profile", "[motion][
       REQUIRE(a.status == SampleStatus::Ok);
       std::size_t calls = 0;
       double worst = 0;
-      const SampleResult b = traj.for_each_pose(0.002, poses.size(), [&](std::size_t k, double t, const Posed& T) {
-        worst = std::max(worst, (T.matrix() - poses[k].matrix()).cwiseAbs().maxCoeff());
-        worst = std::max(worst, (T.matrix() - traj.pose(t).matrix()).cwiseAbs().maxCoeff());
-        ++calls;
-      });
+      const SampleResult b =
+          traj.for_each_pose(0.002, poses.size(), [&](std::size_t k, double t, const Posed& T) {
+            worst = std::max(worst, (T.matrix() - poses[k].matrix()).cwiseAbs().maxCoeff());
+            worst = std::max(worst, (T.matrix() - traj.pose(t).matrix()).cwiseAbs().maxCoeff());
+            ++calls;
+          });
       REQUIRE(b.count == a.count);
       REQUIRE(calls == a.count);
       REQUIRE(worst < 1e-14);

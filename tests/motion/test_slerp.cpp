@@ -37,7 +37,9 @@ std::pair<Quaternion<S>, Quaternion<S>> random_pair(test::Random& rng) {
 }
 
 template <typename S>
-S unit_tolerance() { return std::is_same<S, float>::value ? S(1e-6) : S(1e-14); }
+S unit_tolerance() {
+  return std::is_same<S, float>::value ? S(1e-6) : S(1e-14);
+}
 
 }  // namespace
 
@@ -58,7 +60,8 @@ TEMPLATE_TEST_CASE("slerp output is unit and hits both ends", "[motion][slerp]",
   CHECK(worst_end <= S(16) * std::numeric_limits<S>::epsilon());
 }
 
-TEST_CASE("slerp agrees with Eigen's Quaternion::slerp outside Eigen's near-parallel branch", "[motion][slerp]") {
+TEST_CASE("slerp agrees with Eigen's Quaternion::slerp outside Eigen's near-parallel branch",
+          "[motion][slerp]") {
   test::Random rng(302);
   double worst = 0;
   int compared = 0;

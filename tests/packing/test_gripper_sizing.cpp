@@ -13,9 +13,9 @@ TEMPLATE_TEST_CASE("gripper sizing reproduces section 3.1", "[packing][gripper]"
   using S = TestType;
   const GripperSizing<S> g = size_gripper(GripperSizingParams<S>{});
   const double tol = std::is_same<S, float>::value ? 1e-4 : 1e-9;
-  CHECK_THAT(double(g.weight), WithinRel(19.62, tol));        // F = 2 kg * 9.81
-  CHECK_THAT(double(g.normal_force), WithinRel(32.7, tol));   // 19.62 / 0.6
-  CHECK_THAT(double(g.grip_force), WithinRel(65.4, tol));     // 32.7 * 2
+  CHECK_THAT(double(g.weight), WithinRel(19.62, tol));              // F = 2 kg * 9.81
+  CHECK_THAT(double(g.normal_force), WithinRel(32.7, tol));         // 19.62 / 0.6
+  CHECK_THAT(double(g.grip_force), WithinRel(65.4, tol));           // 32.7 * 2
   CHECK_THAT(double(g.force_per_d2), WithinRel(274889.357, 1e-6));  // the thesis's P*pi/4
   // D = sqrt(4 * 65.4 / (pi * 350000)) = 0.015424 m; the thesis rounds to 0.0154.
   CHECK_THAT(double(g.min_bore), WithinRel(0.0154244579646, 10 * tol));
@@ -46,7 +46,7 @@ TEST_CASE("gripper sizing follows the formula for other inputs", "[packing][grip
 TEST_CASE("next_standard_bore walks the ISO 6432 / 15552 series", "[packing][gripper]") {
   CHECK_THAT(*next_standard_bore(0.0), WithinAbs(0.008, 1e-12));
   CHECK_THAT(*next_standard_bore(0.0154), WithinAbs(0.016, 1e-12));
-  CHECK_THAT(*next_standard_bore(0.016), WithinAbs(0.016, 1e-12));        // exact size selects itself
+  CHECK_THAT(*next_standard_bore(0.016), WithinAbs(0.016, 1e-12));          // exact size selects itself
   CHECK_THAT(*next_standard_bore(0.016 + 1e-12), WithinAbs(0.016, 1e-12));  // rounding noise too
   CHECK_THAT(*next_standard_bore(0.0161), WithinAbs(0.020, 1e-12));
   CHECK_THAT(*next_standard_bore(0.026), WithinAbs(0.032, 1e-12));

@@ -14,7 +14,9 @@ using Catch::Matchers::StartsWith;
 TEST_CASE("box points reproduce the thesis's Figure 5.3 equations", "[packing][box]") {
   const InclinedBoxd box;  // 0.568 x 0.254 x 0.35 at 0.3785 rad, cb = (-0.75, 0, 0.15)
   // Hand calculation: cos(0.3785) = 0.92921997, sin(0.3785) = 0.36952706.
-  struct Row { double a, b, x, z; };
+  struct Row {
+    double a, b, x, z;
+  };
   const Row rows[] = {
       {0.0, 0.105, -0.3955673994981984, 0.27271320915667674},     // first stack, b = envelope height
       {0.1136, 0.105, -0.5011267882406579, 0.31469148268380387},  // second stack: a = 200 * 0.568 mm
@@ -57,7 +59,7 @@ TEST_CASE("box frame and place orientation are proper rotations matching the inc
   CHECK((B.transpose() * B - Eigen::Matrix3d::Identity()).norm() < 1e-14);
   CHECK_THAT(B.determinant(), WithinAbs(1.0, 1e-14));
   CHECK_THAT(B(2, 0), WithinAbs(-std::sin(0.3785), 1e-15));  // +B_x end is the low one
-  CHECK(B.col(2).z() > 0.9);                                  // the opening faces up
+  CHECK(B.col(2).z() > 0.9);                                 // the opening faces up
   CHECK(world_T_box(box).translation() == box.origin);
   const Eigen::Matrix3d R = place_rotation(box);
   CHECK_THAT(R.determinant(), WithinAbs(1.0, 1e-14));
@@ -83,7 +85,8 @@ TEMPLATE_TEST_CASE("place and pre-place poses", "[packing][box]", float, double)
   const Vector3<S> bottom = p.place.translation() + (env.height - pp.grasp_depth) * p.place.linear().col(2);
   CHECK_THAT(double(B.col(2).dot(bottom - box.origin)), WithinAbs(0.005, 10 * tol));
   // At pre-place it is rim_clearance above the rim.
-  const Vector3<S> bottom_pre = p.pre_place.translation() + (env.height - pp.grasp_depth) * p.pre_place.linear().col(2);
+  const Vector3<S> bottom_pre =
+      p.pre_place.translation() + (env.height - pp.grasp_depth) * p.pre_place.linear().col(2);
   CHECK_THAT(double(B.col(2).dot(bottom_pre - box.origin)), WithinAbs(0.35 + 0.05, 10 * tol));
   // Pre-place -> place is a straight line along -B_z with the same orientation.
   const Vector3<S> d = p.place.translation() - p.pre_place.translation();
@@ -119,7 +122,7 @@ TEST_CASE("a stack longer than the room left is refused", "[packing][box][errors
   BoxFilld fill;
   fill.add(0.3);  // packs to 0.2199 m
   CHECK_THAT(fill.room_left(), WithinAbs(0.568 - 0.3 * 0.568 / 0.775, 1e-12));
-  CHECK(fill.fits(0.4));   // 0.2932 <= 0.3481
+  CHECK(fill.fits(0.4));        // 0.2932 <= 0.3481
   CHECK_FALSE(fill.fits(0.5));  // 0.3665 > 0.3481
   CHECK_THROWS_WITH(fill.add(0.5), StartsWith("stack_thickness:") && Contains("longer than the room left"));
   CHECK_THROWS_WITH(fill.add(-0.1), StartsWith("stack_thickness:"));

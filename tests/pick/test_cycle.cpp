@@ -17,7 +17,10 @@ using Catch::Matchers::StartsWith;
 namespace {
 
 struct Sim {
-  explicit Sim(const CycleParamsd& p = {}) : cycle(p) { in.robot.tool = Posed::Identity(); in.robot.tool.translation() = Eigen::Vector3d(0.3, 0.2, 0.6); }
+  explicit Sim(const CycleParamsd& p = {}) : cycle(p) {
+    in.robot.tool = Posed::Identity();
+    in.robot.tool.translation() = Eigen::Vector3d(0.3, 0.2, 0.6);
+  }
 
   PickCycled cycle;
   CycleInputd in;
@@ -25,9 +28,9 @@ struct Sim {
   double belt = 0.019;
   double thickness = 0.155;
   bool perceive = true;
-  std::optional<CycleState> fail_in;  // report the command issued in this state as failed
-  int fail_times = 1;                 // how many times to do so
-  double hover_delay = 0.0;           // extra time the integrator needs for the hover move
+  std::optional<CycleState> fail_in;      // report the command issued in this state as failed
+  int fail_times = 1;                     // how many times to do so
+  double hover_delay = 0.0;               // extra time the integrator needs for the hover move
   std::optional<CycleState> withhold_in;  // report failure (not completion) once in this non-pick state
   std::vector<CycleState> states;
   std::vector<CycleEvent> events;
@@ -91,8 +94,10 @@ struct Sim {
       case CommandType::Wait: return;  // finishes by time alone
       default: return;
     }
-    if (fail) in.robot.failed_command = c.id;
-    else in.robot.completed_command = c.id;
+    if (fail)
+      in.robot.failed_command = c.id;
+    else
+      in.robot.completed_command = c.id;
   }
 
   void run(int max_steps = 20000) {
@@ -126,10 +131,11 @@ TEST_CASE("a full run fills the box with five stacks", "[pick][cycle]") {
   // Steps 1-17 in order for the first stack.
   const std::vector<CycleState> first = {
       CycleState::MovingToStart,    CycleState::WaitingForStack, CycleState::MovingToHover,
-      CycleState::WaitingToDescend, CycleState::Descending,    CycleState::Probing,         CycleState::Slicing,
-      CycleState::MovingDown,    CycleState::SlidingNotch,     CycleState::Grasping,        CycleState::Lifting,
-      CycleState::MovingToPrePlace, CycleState::MovingToPlace, CycleState::Releasing,       CycleState::ZigzagRetract,
-      CycleState::LeavingBox,    CycleState::MovingToStart,    CycleState::WaitingForStack};
+      CycleState::WaitingToDescend, CycleState::Descending,      CycleState::Probing,
+      CycleState::Slicing,          CycleState::MovingDown,      CycleState::SlidingNotch,
+      CycleState::Grasping,         CycleState::Lifting,         CycleState::MovingToPrePlace,
+      CycleState::MovingToPlace,    CycleState::Releasing,       CycleState::ZigzagRetract,
+      CycleState::LeavingBox,       CycleState::MovingToStart,   CycleState::WaitingForStack};
   REQUIRE(sim.states.size() > first.size());
   for (std::size_t i = 0; i < first.size(); ++i) {
     INFO("state " << i << ": " << to_string(sim.states[i]));
@@ -255,9 +261,10 @@ TEST_CASE("a hover move that ends late abandons the attempt without counting a f
 }
 
 TEST_CASE("a failed pick is retried and leaves the filled length alone", "[pick][cycle]") {
-  for (CycleState where : {CycleState::MovingToHover, CycleState::Descending, CycleState::Probing, CycleState::Slicing,
-                           CycleState::MovingDown, CycleState::SlidingNotch, CycleState::Grasping, CycleState::Lifting,
-                           CycleState::MovingToPrePlace, CycleState::MovingToPlace}) {
+  for (CycleState where :
+       {CycleState::MovingToHover, CycleState::Descending, CycleState::Probing, CycleState::Slicing,
+        CycleState::MovingDown, CycleState::SlidingNotch, CycleState::Grasping, CycleState::Lifting,
+        CycleState::MovingToPrePlace, CycleState::MovingToPlace}) {
     INFO("failure in " << to_string(where));
     Sim sim;
     sim.fail_in = where;
@@ -269,8 +276,9 @@ TEST_CASE("a failed pick is retried and leaves the filled length alone", "[pick]
     CHECK(sim.cycle.filled_length() == 0.0);
     sim.step();
     CHECK(sim.cycle.state() == CycleState::RecoveringLift);
-    CHECK_THAT(sim.commands.back().move.end.translation().z() - sim.commands.back().move.start.translation().z(),
-               WithinAbs(0.20, 1e-12));
+    CHECK_THAT(
+        sim.commands.back().move.end.translation().z() - sim.commands.back().move.start.translation().z(),
+        WithinAbs(0.20, 1e-12));
     sim.step();
     CHECK(sim.cycle.state() == CycleState::MovingToStart);
     sim.run();

@@ -66,7 +66,7 @@ TEMPLATE_TEST_CASE("intercept plan matches the hand calculation", "[pick][interc
   const double tol = std::is_same<S, float>::value ? 2e-5 : 1e-12;
   const InterceptPlan<S> p = plan_intercept(notch<S>(), belt<S>(), S(10.5), start_pose<S>());
   REQUIRE(p.status == InterceptStatus::Ok);
-  CHECK_THAT(double(p.t1), WithinAbs(16.5, tol));              // now + t_d (6 s)
+  CHECK_THAT(double(p.t1), WithinAbs(16.5, tol));  // now + t_d (6 s)
   CHECK_THAT(double(p.notch_at_t1.y()), WithinAbs(0.1 + 0.019 * 6.5, tol));
   CHECK_THAT(double(p.notch_at_t1.x()), WithinAbs(0.672, tol));
   // sqrt(0.002^2 + (0.0002 * 6.5)^2)
@@ -124,7 +124,8 @@ TEST_CASE("a plan that cannot make it is refused with the reason", "[pick][inter
   CHECK(r.status == InterceptStatus::TooUncertain);
   CHECK_THAT(r.predicted_std, WithinAbs(std::hypot(0.002, 0.0065), 1e-12));
   // A stopped belt: nothing to intercept.
-  CHECK(plan_intercept(notch<double>(), belt<double>(0.001), 10.5, tool).status == InterceptStatus::BeltStopped);
+  CHECK(plan_intercept(notch<double>(), belt<double>(0.001), 10.5, tool).status ==
+        InterceptStatus::BeltStopped);
   CHECK(std::string(to_string(InterceptStatus::TooLate)) == "too late");
 }
 
@@ -144,7 +145,8 @@ TEST_CASE("bad data gives InvalidInput, bad parameters throw by name", "[pick][i
 
   InterceptParamsd p;
   p.lead_time = 0;
-  CHECK_THROWS_WITH(plan_intercept(notch<double>(), belt<double>(), 10.5, tool, p), StartsWith("intercept.lead_time:"));
+  CHECK_THROWS_WITH(plan_intercept(notch<double>(), belt<double>(), 10.5, tool, p),
+                    StartsWith("intercept.lead_time:"));
   p = {};
   p.hover_height = -0.1;
   CHECK_THROWS_WITH(plan_intercept(notch<double>(), belt<double>(), 10.5, tool, p),
@@ -177,7 +179,8 @@ TEST_CASE("t_down can be given instead of a speed", "[pick][intercept]") {
 }
 
 TEST_CASE("a belt running toward -y puts the jaw upstream on the other side", "[pick][intercept]") {
-  const InterceptPland p = plan_intercept(notch<double>(0.3), belt<double>(-0.019), 10.5, start_pose<double>());
+  const InterceptPland p =
+      plan_intercept(notch<double>(0.3), belt<double>(-0.019), 10.5, start_pose<double>());
   REQUIRE(p.status == InterceptStatus::Ok);
   CHECK(p.slice_sign == 1.0);
   CHECK_THAT(p.down_move.end.translation().y(), WithinAbs(0.3 - 0.019 * 6.5 + 0.0023875, 1e-12));

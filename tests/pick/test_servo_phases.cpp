@@ -67,7 +67,8 @@ TEST_CASE("the phases end where the geometry says, relative to the moving notch"
   const double v = 0.019, standoff = 0.0023875;
   const ServoPland plan = plan_servo_phases(touchdown<double>(), v, -1.0, standoff);
   // Gripping face vs the belt-moving notch position after the probe: exactly d_def ahead.
-  const double probe_gain = (plan[ServoPhase::Probe].twist.linear().y() - v) * plan[ServoPhase::Probe].duration;
+  const double probe_gain =
+      (plan[ServoPhase::Probe].twist.linear().y() - v) * plan[ServoPhase::Probe].duration;
   CHECK_THAT(probe_gain - standoff, WithinAbs(0.010, 1e-15));
   // After all phases: across the belt width/2 (slice + slide) into the line, 50 mm lower,
   // and along the belt d_def + 5 mm/s * 1 s ahead of the belt-moving notch.
@@ -82,7 +83,8 @@ TEST_CASE("the phases end where the geometry says, relative to the moving notch"
   for (int i = 1; i < 5; ++i) {
     const auto& a = plan.phases[static_cast<std::size_t>(i - 1)];
     const auto& b = plan.phases[static_cast<std::size_t>(i)];
-    CHECK((a.base_T_frame.translation() + a.base_displacement() - b.base_T_frame.translation()).norm() < 1e-15);
+    CHECK((a.base_T_frame.translation() + a.base_displacement() - b.base_T_frame.translation()).norm() <
+          1e-15);
     CHECK(b.base_T_frame.linear().isApprox(touchdown<double>().linear()));
   }
 }
@@ -128,6 +130,7 @@ TEST_CASE("servo phase inputs are checked by name", "[pick][servo][errors]") {
   CHECK_THROWS_WITH(validate(p), StartsWith("servo.grasp_time:"));
   EnvelopeGeometryd env;
   env.width = -0.241;
-  CHECK_THROWS_WITH(plan_servo_phases(td, 0.019, -1.0, 0.002, ServoPhaseParamsd{}, env), StartsWith("envelope.width:"));
+  CHECK_THROWS_WITH(plan_servo_phases(td, 0.019, -1.0, 0.002, ServoPhaseParamsd{}, env),
+                    StartsWith("envelope.width:"));
   CHECK(std::string(to_string(ServoPhase::SlideNotch)) == "slide notch");
 }

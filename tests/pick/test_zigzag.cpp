@@ -33,8 +33,10 @@ TEMPLATE_TEST_CASE("zig-zag twist, period and offsets", "[pick][zigzag]", float,
   CHECK_THAT(double(zigzag_period(p)), WithinAbs(0.4, tol));     // 4 * 5 mm / 0.05 m/s
   CHECK_THAT(double(zigzag_duration(p)), WithinAbs(10.0, tol));  // 0.10 m / 0.01 m/s
   // +X for the first quarter period, -X for the next half, +X for the last quarter.
-  const struct { double t, vx; } samples[] = {{0.05, 0.05}, {0.15, -0.05}, {0.25, -0.05}, {0.35, 0.05}, {0.45, 0.05},
-                                             {0.55, -0.05}, {9.95, 0.05}};
+  const struct {
+    double t, vx;
+  } samples[] = {{0.05, 0.05}, {0.15, -0.05}, {0.25, -0.05}, {0.35, 0.05},
+                 {0.45, 0.05}, {0.55, -0.05}, {9.95, 0.05}};
   for (const auto& s : samples) {
     const Twist<S> v = zigzag_twist(p, S(s.t));
     INFO("t = " << s.t);

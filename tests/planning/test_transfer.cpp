@@ -51,8 +51,8 @@ J6<S> joints_at(const UrInverseKinematics<S>& ik, const Pose<S>& T) {
 /// the position limits, every joint speed (finite differences) within its limit, the
 /// goal solved exactly.
 template <typename S>
-void check_limits(const UrInverseKinematics<S>& ik, const J6<S>& q0, const TransferPlan<S>& plan, const Pose<S>& goal,
-                  double tol) {
+void check_limits(const UrInverseKinematics<S>& ik, const J6<S>& q0, const TransferPlan<S>& plan,
+                  const Pose<S>& goal, double tol) {
   REQUIRE(plan.ok());
   REQUIRE(plan.q.size() == plan.time.size());
   REQUIRE(!plan.q.empty());
@@ -93,8 +93,8 @@ double movej_duration(const UrInverseKinematics<S>& ik, const J6<S>& dq) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("transfer: a line stays on the line, ends exactly at the goal, within the limits", "[pick][transfer]",
-                   float, double) {
+TEMPLATE_TEST_CASE("transfer: a line stays on the line, ends exactly at the goal, within the limits",
+                   "[pick][transfer]", float, double) {
   using S = TestType;
   const double tol = std::is_same<S, float>::value ? 2e-4 : 1e-9;
   const auto ik = cell_ik<S>();
@@ -124,7 +124,8 @@ TEMPLATE_TEST_CASE("transfer: a line stays on the line, ends exactly at the goal
       CHECK(plan.max_acceleration_ratio <= S(1) + S(std::is_same<S, float>::value ? 0.1 : 1e-6));
     } else {
       // at the limits: the binding joint reaches its speed or the acceleration limit
-      CHECK(std::max(plan.max_speed_ratio, plan.max_acceleration_ratio) >= S(std::is_same<S, float>::value ? 0.85 : 0.95));
+      CHECK(std::max(plan.max_speed_ratio, plan.max_acceleration_ratio) >=
+            S(std::is_same<S, float>::value ? 0.85 : 0.95));
       CHECK(plan.max_acceleration_ratio <= S(1) + S(std::is_same<S, float>::value ? 0.1 : 1e-6));
       CHECK(plan.duration < S(1));
     }
@@ -144,7 +145,8 @@ TEST_CASE("transfer: a belt-to-box line through the base column goes round a via
   CHECK_THAT(via->translation().x(), WithinAbs(0.0, 1e-12));
   CHECK_THAT(via->translation().y(), WithinAbs(-0.65, 1e-12));
   CHECK_THAT(via->translation().z(), WithinAbs(0.45, 1e-12));
-  const Eigen::Quaterniond mid = Eigen::Quaterniond(belt.linear()).slerp(0.5, Eigen::Quaterniond(box.linear()));
+  const Eigen::Quaterniond mid =
+      Eigen::Quaterniond(belt.linear()).slerp(0.5, Eigen::Quaterniond(box.linear()));
   CHECK(Eigen::Quaterniond(via->linear()).angularDistance(mid) < 1e-12);
   // a line clear of the column, or ends less than 90° apart, needs none
   CHECK_FALSE(via_point(belt, jaw_down(0.60, 0.5, 0.40)).has_value());
@@ -215,7 +217,8 @@ TEST_CASE("transfer: the joint-space fallback where the line has no IK solution"
   CHECK(via.kind == TransferKind::ViaPoint);
 }
 
-TEST_CASE("transfer: the joint-space fallback where the line would leave the joint limits", "[pick][transfer]") {
+TEST_CASE("transfer: the joint-space fallback where the line would leave the joint limits",
+          "[pick][transfer]") {
   const auto ik = cell_ik<double>();
   // The tool offset is along the flange z, so turning the tool about its own z turns
   // joint 6 alone. From q6 = 2π − 0.2, a +0.5 rad turn would need q6 = 2π + 0.3, beyond
@@ -256,7 +259,8 @@ TEST_CASE("transfer: the joint-space fallback where the line would leave the joi
   CHECK_THAT(line.q.back()(5), WithinAbs(2 * pi<double> - 0.7, 1e-9));
 }
 
-TEMPLATE_TEST_CASE("transfer: a joint-space move has the closed-form trapezoid", "[pick][transfer]", float, double) {
+TEMPLATE_TEST_CASE("transfer: a joint-space move has the closed-form trapezoid", "[pick][transfer]", float,
+                   double) {
   using S = TestType;
   const double tol = std::is_same<S, float>::value ? 2e-4 : 1e-9;
   const auto ik = cell_ik<S>();
@@ -282,7 +286,8 @@ TEMPLATE_TEST_CASE("transfer: a joint-space move has the closed-form trapezoid",
   fastest.fastest_solution = true;
   const TransferPlan<S> quick = plan_transfer(ik, q0, b, S(0), TransferTiming::JointLimits, fastest);
   double T_best = 1e300;
-  for (const auto& c : ik.solve_near(b, q0, q0(5))) T_best = std::min(T_best, movej_duration(ik, J6<S>(c - q0)));
+  for (const auto& c : ik.solve_near(b, q0, q0(5)))
+    T_best = std::min(T_best, movej_duration(ik, J6<S>(c - q0)));
   CHECK_THAT(double(quick.duration), WithinAbs(T_best, std::is_same<S, float>::value ? 1e-5 : 1e-12));
   CHECK(quick.duration <= fast.duration);
   check_limits(ik, q0, quick, b, tol);
@@ -309,7 +314,8 @@ TEST_CASE("transfer: dwell, unreachable and invalid input; parameters by name", 
         TransferStatus::Unreachable);
   Posed nan_goal = a;
   nan_goal.translation().x() = std::numeric_limits<double>::quiet_NaN();
-  CHECK(plan_transfer(ik, q0, nan_goal, 1.0, TransferTiming::Duration).status == TransferStatus::InvalidInput);
+  CHECK(plan_transfer(ik, q0, nan_goal, 1.0, TransferTiming::Duration).status ==
+        TransferStatus::InvalidInput);
   Posed skew = a;
   skew.linear()(0, 1) = 0.3;
   CHECK(plan_transfer(ik, q0, skew, 1.0, TransferTiming::Duration).status == TransferStatus::InvalidInput);
@@ -322,7 +328,8 @@ TEST_CASE("transfer: dwell, unreachable and invalid input; parameters by name", 
 
   TransferParamsd p;
   p.sample_period = 0;
-  CHECK_THROWS_WITH(plan_transfer(ik, q0, a, 1.0, TransferTiming::Duration, p), StartsWith("transfer.sample_period"));
+  CHECK_THROWS_WITH(plan_transfer(ik, q0, a, 1.0, TransferTiming::Duration, p),
+                    StartsWith("transfer.sample_period"));
   p = TransferParamsd();
   p.max_speed_ratio = 0.5;
   CHECK_THROWS_WITH(validate(p), StartsWith("transfer.max_speed_ratio"));
@@ -341,8 +348,8 @@ TEST_CASE("transfer: dwell, unreachable and invalid input; parameters by name", 
 namespace {
 
 /// Largest speed and acceleration ratios of blended samples (uniform, from rest to rest).
-void blended_ratios(const UrInverseKinematics<double>& ik, const J6<double>& q0, const BlendedTransferPland& b,
-                    double amax, double& vr, double& ar) {
+void blended_ratios(const UrInverseKinematics<double>& ik, const J6<double>& q0,
+                    const BlendedTransferPland& b, double amax, double& vr, double& ar) {
   const J6<double>& vmax = ik.chain().limits().max_velocity;
   vr = ar = 0;
   J6<double> prev = q0, pv = J6<double>::Zero();
@@ -383,7 +390,8 @@ TEST_CASE("transfer: a blended sequence of one step is plan_transfer's trajector
   CHECK(seq.step_end.back() == seq.duration);
 }
 
-TEST_CASE("transfer: lift, movej and a line into the box blended: lines kept outside the spheres", "[pick][transfer]") {
+TEST_CASE("transfer: lift, movej and a line into the box blended: lines kept outside the spheres",
+          "[pick][transfer]") {
   const auto ik = cell_ik<double>();
   const Posed grasp = jaw_down(0.75, -0.20, 0.10);
   const J6<double> q0 = joints_at(ik, grasp);

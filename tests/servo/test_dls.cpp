@@ -24,7 +24,8 @@ Eigen::Matrix<S, 6, N> random_jacobian(test::Random& rng) {
 
 // Closed form with a full-pivot LU (double, whatever S is: the truth).
 template <int N>
-Eigen::Matrix<double, N, 1> closed_form(const Eigen::Matrix<double, 6, N>& J, const Vector6<double>& V, double l2) {
+Eigen::Matrix<double, N, 1> closed_form(const Eigen::Matrix<double, 6, N>& J, const Vector6<double>& V,
+                                        double l2) {
   const Eigen::MatrixXd Jd = J;
   if constexpr (N <= 6) {
     Eigen::MatrixXd A = Jd.transpose() * Jd;
@@ -38,7 +39,8 @@ Eigen::Matrix<double, N, 1> closed_form(const Eigen::Matrix<double, 6, N>& J, co
 }
 
 template <int N>
-Eigen::Matrix<double, N, 1> svd_filtered(const Eigen::Matrix<double, 6, N>& J, const Vector6<double>& V, double l2) {
+Eigen::Matrix<double, N, 1> svd_filtered(const Eigen::Matrix<double, 6, N>& J, const Vector6<double>& V,
+                                         double l2) {
   return test::svd_filtered_dls(J, V, l2);
 }
 
@@ -72,13 +74,15 @@ void check_random_dls(std::uint64_t seed, int count) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("dls_solve equals the closed form and the SVD-filtered form", "[servo][dls]", float, double) {
+TEMPLATE_TEST_CASE("dls_solve equals the closed form and the SVD-filtered form", "[servo][dls]", float,
+                   double) {
   check_random_dls<TestType, 6>(101, 20000);
   check_random_dls<TestType, 4>(102, 5000);  // short chain: N×N normal equations
   check_random_dls<TestType, 7>(103, 5000);  // redundant chain: 6×6 form
 }
 
-TEMPLATE_TEST_CASE("dls_solve on UR10 Jacobians, including exact singularities", "[servo][dls]", float, double) {
+TEMPLATE_TEST_CASE("dls_solve on UR10 Jacobians, including exact singularities", "[servo][dls]", float,
+                   double) {
   using S = TestType;
   const auto chain = ur10<double>();
   test::Random rng(104);
@@ -100,7 +104,8 @@ TEMPLATE_TEST_CASE("dls_solve on UR10 Jacobians, including exact singularities",
   CHECK(worst < tol);
 }
 
-TEMPLATE_TEST_CASE("undamped DLS is the pseudo-inverse far from singularities", "[servo][dls]", float, double) {
+TEMPLATE_TEST_CASE("undamped DLS is the pseudo-inverse far from singularities", "[servo][dls]", float,
+                   double) {
   using S = TestType;
   const auto chain = ur10<S>();
   test::Random rng(105);
@@ -120,7 +125,8 @@ TEMPLATE_TEST_CASE("undamped DLS is the pseudo-inverse far from singularities", 
     const Eigen::VectorXd pinv = test::pinv_solve(Jd, V.template cast<double>());
     worst = std::max(worst, (qd.template cast<double>() - pinv).norm() / std::max(1.0, pinv.norm()));
     // and it reproduces the twist exactly: J q̇ = V
-    worst = std::max(worst, (J.template cast<double>() * qd.template cast<double>() - V.template cast<double>()).norm());
+    worst = std::max(
+        worst, (J.template cast<double>() * qd.template cast<double>() - V.template cast<double>()).norm());
   }
   CHECK(worst < (std::is_same<S, float>::value ? 5e-3 : 1e-10));
 }

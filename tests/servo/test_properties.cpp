@@ -32,7 +32,8 @@ ServoParamsd random_params(test::Random& rng) {
   p.singularity_scaling = rng.integer(0, 3) != 0;
   p.lower_singularity_threshold = rng.uniform(5, 25);
   p.hard_stop_singularity_threshold = p.lower_singularity_threshold + rng.uniform(1, 20);
-  p.scale_recovery_rate = rng.integer(0, 4) == 0 ? std::numeric_limits<double>::infinity() : rng.uniform(0.1, 20);
+  p.scale_recovery_rate =
+      rng.integer(0, 4) == 0 ? std::numeric_limits<double>::infinity() : rng.uniform(0.1, 20);
   p.joint_margin = rng.uniform(0, 0.3);
   p.margin_policy = rng.integer(0, 1) ? JointMarginPolicy::Halt : JointMarginPolicy::LockJoint;
   p.twist_reference = rng.integer(0, 1) ? TwistReference::ToolPoint : TwistReference::FrameOrigin;
@@ -53,7 +54,8 @@ TEST_CASE("random closed-loop servo runs: finite, within the speed limits, never
     const ServoParamsd p = random_params(rng);
     Servo6d servo(chain, p);
     Vec6 q;
-    for (int j = 0; j < 6; ++j) q(j) = rng.uniform(lim.lower(j) + p.joint_margin, lim.upper(j) - p.joint_margin);
+    for (int j = 0; j < 6; ++j)
+      q(j) = rng.uniform(lim.lower(j) + p.joint_margin, lim.upper(j) - p.joint_margin);
     if (rng.integer(0, 3) == 0) q(4) = 0.0;  // start on the wrist singularity
     const Posed base_T_X = rng.integer(0, 1) ? Posed::Identity() : rng.pose(1.0);
     const double speed = std::pow(10.0, rng.uniform(-6, 2));  // 1 µm/s .. 100 m/s

@@ -151,12 +151,14 @@ TEST_CASE("the two twist meanings agree without rotation and differ by ω × r w
   const UrChain chain = ur10<double>();
   Vec6 q;
   q << 3.0, -1.2, 1.6, -1.97, -1.57, 0.0;
-  const Posed base_T_A = make_pose(exp_so3(Eigen::Vector3d(pi<double>, 0, 0)), Eigen::Vector3d(0.8, 0.0, 0.0));
+  const Posed base_T_A =
+      make_pose(exp_so3(Eigen::Vector3d(pi<double>, 0, 0)), Eigen::Vector3d(0.8, 0.0, 0.0));
   ServoParamsd tool, origin;
   origin.twist_reference = TwistReference::FrameOrigin;
   Servo6d s_tool(chain, tool), s_origin(chain, origin);
   const Twistd along_belt(Eigen::Vector3d(0.0, 0.019, 0.0), Eigen::Vector3d::Zero());
-  const auto a = s_tool.step(q, along_belt, base_T_A, 0.002), b = s_origin.step(q, along_belt, base_T_A, 0.002);
+  const auto a = s_tool.step(q, along_belt, base_T_A, 0.002),
+             b = s_origin.step(q, along_belt, base_T_A, 0.002);
   CHECK((a.joint_velocity - b.joint_velocity).norm() < 1e-15);
   CHECK((a.tcp_twist - Vector6<double>(0, -0.019, 0, 0, 0, 0)).norm() < 1e-15);  // A_y = −y_W here
   // A yaw about A_z: the TCP turns in place (tool_point) or swings about A's origin.
@@ -167,7 +169,8 @@ TEST_CASE("the two twist meanings agree without rotation and differ by ω × r w
   CHECK((d.tcp_twist.head<3>() - c.tcp_twist.tail<3>().cross(r)).norm() < 1e-15);
 }
 
-TEST_CASE("q̇ is finite and within the speed limits over many configurations, singular ones included", "[servo]") {
+TEST_CASE("q̇ is finite and within the speed limits over many configurations, singular ones included",
+          "[servo]") {
   const UrChain chain = ur10<double>();
   const Vec6 vmax = chain.limits().max_velocity;
   test::Random rng(202);
@@ -251,7 +254,8 @@ TEST_CASE("bad input is rejected with a zero command and never passed on", "[ser
   expect_rejected(servo.step(q, V, bad_T, 0.002));
   for (double dt : {0.0, -0.002, nan, inf}) expect_rejected(servo.step(q, V, dt));
   // A finite twist so large that q̇ overflows is rejected too.
-  expect_rejected(servo.step(q, Twistd(Eigen::Vector3d(1e308, -1e308, 1e308), Eigen::Vector3d(1e308, 1e308, 0)), 0.002));
+  expect_rejected(
+      servo.step(q, Twistd(Eigen::Vector3d(1e308, -1e308, 1e308), Eigen::Vector3d(1e308, 1e308, 0)), 0.002));
   // Before any accepted step, the held position is zero.
   Servo6d fresh(chain);
   CHECK(fresh.step(bad_q, V, 0.002).next_position.isZero(0.0));
@@ -267,7 +271,10 @@ TEST_CASE("configuration errors throw with the parameter's name", "[servo][error
     set(p);
     return Servo6d(chain, p);
   };
-  CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.damping = DampingMode::Fixed; p.lambda = 0; }),
+  CHECK_THROWS_WITH(with([](ServoParamsd& p) {
+                      p.damping = DampingMode::Fixed;
+                      p.lambda = 0;
+                    }),
                     StartsWith("params.lambda:"));
   CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.lambda = std::numeric_limits<double>::quiet_NaN(); }),
                     StartsWith("params.lambda:"));
@@ -290,7 +297,8 @@ TEST_CASE("configuration errors throw with the parameter's name", "[servo][error
   CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.direction_deadband = -1; }),
                     StartsWith("params.direction_deadband:"));
   CHECK_THROWS_WITH(with([](ServoParamsd& p) { p.joint_margin = 7.0; }), StartsWith("params.joint_margin:"));
-  CHECK_NOTHROW(with([](ServoParamsd& p) { p.scale_recovery_rate = std::numeric_limits<double>::infinity(); }));
+  CHECK_NOTHROW(
+      with([](ServoParamsd& p) { p.scale_recovery_rate = std::numeric_limits<double>::infinity(); }));
 }
 
 TEST_CASE("speed limits scale all joints by one factor: the Cartesian direction is kept", "[servo]") {
@@ -382,7 +390,8 @@ int transitions(const std::vector<ServoStatus>& s) {
 Vec6 wrist_start(double q5) { return (Vec6() << 0.4, -1.3, 1.5, -1.0, q5, 0.2).finished(); }
 }  // namespace
 
-TEST_CASE("singularity hysteresis: a slow approach and retreat give a monotone profile", "[servo][singularity]") {
+TEST_CASE("singularity hysteresis: a slow approach and retreat give a monotone profile",
+          "[servo][singularity]") {
   Servo6d servo(ur10<double>());
   Vec6 q = wrist_start(0.35);
   Profile p;
@@ -403,9 +412,10 @@ TEST_CASE("singularity hysteresis: a slow approach and retreat give a monotone p
   CHECK(transitions(p.status) == 2);
   CHECK(servo.leave_scale(25.0) > servo.approach_scale(25.0));
   // At the same κ the scale is higher leaving than approaching (the hysteresis).
-  const std::size_t back_at_25 = static_cast<std::size_t>(
-      std::find_if(p.kappa.begin() + static_cast<long>(approach), p.kappa.end(), [](double k) { return k < 25.0; }) -
-      p.kappa.begin());
+  const std::size_t back_at_25 =
+      static_cast<std::size_t>(std::find_if(p.kappa.begin() + static_cast<long>(approach), p.kappa.end(),
+                                            [](double k) { return k < 25.0; }) -
+                               p.kappa.begin());
   const std::size_t first_at_25 = static_cast<std::size_t>(
       std::find_if(p.kappa.begin(), p.kappa.end(), [](double k) { return k > 25.0; }) - p.kappa.begin());
   CHECK(p.scale[back_at_25] > p.scale[first_at_25] + 0.2);
@@ -438,7 +448,8 @@ TEST_CASE("motion tangent to the singular set does not flicker between the curve
   Servo6d servo(chain);
   Vec6 q = wrist_start(0.35);
   Profile p;
-  for (int k = 0; k < 20000 && (p.kappa.empty() || p.kappa.back() < 24); ++k) run_wrist(servo, q, 1, -0.05, p);
+  for (int k = 0; k < 20000 && (p.kappa.empty() || p.kappa.back() < 24); ++k)
+    run_wrist(servo, q, 1, -0.05, p);
   REQUIRE(servo.singularity_scale() < 1.0);
   REQUIRE(servo.singularity_scale() > 0.0);
   std::vector<double> scale;
@@ -452,7 +463,8 @@ TEST_CASE("motion tangent to the singular set does not flicker between the curve
   // A flicker between the approach and leave curves would jump by s_l − s_a ≈ 0.3 here;
   // what remains is rounding in κ (the base rotation leaves it invariant).
   double largest_jump = 0;
-  for (std::size_t i = 1; i < scale.size(); ++i) largest_jump = std::max(largest_jump, std::abs(scale[i] - scale[i - 1]));
+  for (std::size_t i = 1; i < scale.size(); ++i)
+    largest_jump = std::max(largest_jump, std::abs(scale[i] - scale[i - 1]));
   CHECK(largest_jump < 1e-9);
   CHECK(std::abs(scale.back() - scale.front()) < 1e-6);
 }
@@ -502,7 +514,8 @@ TEST_CASE("float servo: J q̇ = V far away, finite and limited everywhere", "[se
     servo.reset();
     const auto r = servo.step(q, V, 0.002f);
     REQUIRE(detail::all_finite(r.joint_velocity));
-    for (int j = 0; j < 6; ++j) REQUIRE(std::abs(r.joint_velocity(j)) <= chain.limits().max_velocity(j) * 1.00001f);
+    for (int j = 0; j < 6; ++j)
+      REQUIRE(std::abs(r.joint_velocity(j)) <= chain.limits().max_velocity(j) * 1.00001f);
     if (k % 5 == 0 && r.status == ServoStatus::Ok && condition(chain_d, qd) < 10) {
       ++far;
       worst = std::max(worst, (chain.jacobian(q) * r.joint_velocity - r.tcp_twist).norm() /
@@ -516,12 +529,12 @@ TEST_CASE("float servo: J q̇ = V far away, finite and limited everywhere", "[se
 TEST_CASE("a redundant 7-joint chain servos with the 6x6 form", "[servo]") {
   // A made-up 7-DOF arm (standard DH), to exercise N > 6.
   const std::array<DhParametersd, 7> dh = {{{0, pi<double> / 2, 0.34, 0},
-                                           {0, -pi<double> / 2, 0, 0},
-                                           {0, pi<double> / 2, 0.4, 0},
-                                           {0, -pi<double> / 2, 0, 0},
-                                           {0, pi<double> / 2, 0.4, 0},
-                                           {0, -pi<double> / 2, 0, 0},
-                                           {0, 0, 0.126, 0}}};
+                                            {0, -pi<double> / 2, 0, 0},
+                                            {0, pi<double> / 2, 0.4, 0},
+                                            {0, -pi<double> / 2, 0, 0},
+                                            {0, pi<double> / 2, 0.4, 0},
+                                            {0, -pi<double> / 2, 0, 0},
+                                            {0, 0, 0.126, 0}}};
   JointLimits<7> limits;
   limits.upper.setConstant(2.9);
   limits.lower = -limits.upper;

@@ -67,9 +67,11 @@ TEST_CASE("the trapezoid's top edge is the radially outermost one (thesis 4.1)",
     (off_top > 0 ? right : left)++;
     // closed form of the trapezoid width: f·Y·(1/Z_top − 1/Z_belt), Y the face's lateral offset
     const double Y = n.world.y() + (off_top > 0 ? -0.000775 / 2 : 0.000775 / 2);
-    CHECK_THAT(n.face_top_pixel.x() - n.face_bottom_pixel.x(), WithinAbs(640.0 * Y * (1 / 0.895 - 1 / 1.0), 1e-9));
+    CHECK_THAT(n.face_top_pixel.x() - n.face_bottom_pixel.x(),
+               WithinAbs(640.0 * Y * (1 / 0.895 - 1 / 1.0), 1e-9));
     // the true notch pixel lies half the top face further out than the trapezoid's top edge
-    CHECK_THAT(std::abs(n.pixel.x() - 640.0) - std::abs(off_top), WithinAbs(640.0 * 0.000775 / 2 / 0.895, 1e-9));
+    CHECK_THAT(std::abs(n.pixel.x() - 640.0) - std::abs(off_top),
+               WithinAbs(640.0 * 0.000775 / 2 / 0.895, 1e-9));
   }
   CHECK(left >= 3);
   CHECK(right >= 3);
@@ -136,6 +138,8 @@ TEST_CASE("truth JSON carries the detect-output fields", "[sim][truth]") {
   const FrameTruth f = ground_truth(CellScene{}, CameraModeld{}, CameraFile::default_world_T_camera(), 0.25);
   const std::string j = truth_to_json(f);
   CHECK_THAT(j, StartsWith("{\"timestamp\": 0.25, \"notches\": [{\"index\": 0, \"pixel\": ["));
-  CHECK_THAT(j, Catch::Matchers::Contains("\"stacks\": [{\"index\": 0, \"envelopes\": 200, \"thickness\": 0.155"));
-  CHECK_THAT(j, Catch::Matchers::Contains("\"belt_velocity\": {\"world\": [0, 0.019, 0], \"speed\": 0.019}}"));
+  CHECK_THAT(
+      j, Catch::Matchers::Contains("\"stacks\": [{\"index\": 0, \"envelopes\": 200, \"thickness\": 0.155"));
+  CHECK_THAT(j,
+             Catch::Matchers::Contains("\"belt_velocity\": {\"world\": [0, 0.019, 0], \"speed\": 0.019}}"));
 }

@@ -247,7 +247,8 @@ TEST_CASE("rendering is deterministic for a seed and moves with the belt", "[sim
   const RgbdFrame later = r.render(scene, 1.4, 7);
   REQUIRE(later.truth.notches.size() == a.truth.notches.size());
   for (std::size_t i = 0; i < a.truth.notches.size(); ++i)
-    CHECK_THAT(later.truth.notches[i].pixel.x() - a.truth.notches[i].pixel.x(), WithinAbs(640 * 0.019 / 0.895, 1e-9));
+    CHECK_THAT(later.truth.notches[i].pixel.x() - a.truth.notches[i].pixel.x(),
+               WithinAbs(640 * 0.019 / 0.895, 1e-9));
   CHECK(a.color.type() == CV_8UC3);
   CHECK(a.depth.type() == CV_16UC1);
   CHECK(a.mixed_pixels > 5000);
@@ -271,7 +272,8 @@ TEST_CASE("exposure: auto exposure holds the level, fixed exposure at 42 lux is 
     cv::meanStdDev(f.color(roi), m, s);
     return s[1];
   };
-  const RgbdFrame bright_fixed = render(418, ExposureMode::Fixed), dim_fixed = render(42, ExposureMode::Fixed);
+  const RgbdFrame bright_fixed = render(418, ExposureMode::Fixed),
+                  dim_fixed = render(42, ExposureMode::Fixed);
   const RgbdFrame bright_auto = render(418, ExposureMode::Auto), dim_auto = render(42, ExposureMode::Auto);
   CHECK(level(bright_fixed, stack_top) > 200);
   CHECK(level(dim_fixed, stack_top) < 100);
@@ -289,8 +291,10 @@ TEST_CASE("exposure: auto exposure holds the level, fixed exposure at 42 lux is 
 TEST_CASE("a separate depth camera renders from its own viewpoint, consistent with the colour camera",
           "[sim][render][depth]") {
   DepthCameraSetup setup;
-  setup.color_T_depth.linear() = Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, -1, 0.2).normalized()).toRotationMatrix();
-  const RgbdRenderer r(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), noiseless(), exact_depth(), setup);
+  setup.color_T_depth.linear() =
+      Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, -1, 0.2).normalized()).toRotationMatrix();
+  const RgbdRenderer r(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), noiseless(), exact_depth(),
+                       setup);
   const CellScene scene;
   const RgbdFrame f = r.render(scene, 0.0);
   REQUIRE(f.depth.cols == 848);
@@ -312,22 +316,25 @@ TEST_CASE("a separate depth camera renders from its own viewpoint, consistent wi
         if (std::abs(w.z() - h) < 1e-5) ++on_plane;
       // the sensed depth (no noise) equals the ideal one within quantisation on flat areas
       const double sensed = f.depth.at<std::uint16_t>(v, u) * 0.001;
-      if (std::abs(w.z()) < 1e-5 && std::abs(w.x() - 0.8) > 0.2) CHECK_THAT(sensed, WithinAbs(z, 0.0005 + 1e-6));
+      if (std::abs(w.z()) < 1e-5 && std::abs(w.x() - 0.8) > 0.2)
+        CHECK_THAT(sensed, WithinAbs(z, 0.0005 + 1e-6));
     }
   CHECK(on_plane > 0.98 * total);
   // the same world point seen by both cameras: the stack top at the colour image centre row
-  const Eigen::Vector3d wc = r.world_T_camera() * *r.color_camera().deproject(Eigen::Vector2d(500, 400),
-                                                                              f.radiance.empty() ? 0.895 : 0.895);
+  const Eigen::Vector3d wc =
+      r.world_T_camera() *
+      *r.color_camera().deproject(Eigen::Vector2d(500, 400), f.radiance.empty() ? 0.895 : 0.895);
   const Eigen::Vector3d pd = r.world_T_depth().inverse() * wc;
   const Eigen::Vector2d uv = *r.depth_camera().project(pd);
   const int du = static_cast<int>(std::lround(uv.x())), dv = static_cast<int>(std::lround(uv.y()));
   const Eigen::Vector3d wd = r.world_T_depth() * *r.depth_camera().deproject(Eigen::Vector2d(du, dv),
-                                                                            f.depth_ideal.at<float>(dv, du));
+                                                                             f.depth_ideal.at<float>(dv, du));
   CHECK_THAT(wd.z(), WithinAbs(0.105, 1e-5));
   CHECK_THAT((wd - wc).head<2>().norm(), WithinAbs(0.0, 0.002));  // within a pixel footprint
 }
 
-TEST_CASE("with a tilted, distorted camera the truth pixels land on the rendered notches", "[sim][render][camera]") {
+TEST_CASE("with a tilted, distorted camera the truth pixels land on the rendered notches",
+          "[sim][render][camera]") {
   CameraIntrinsicsd k;
   k.model = DistortionModel::PlumbBob;
   k.coeffs = {-0.06, 0.07, 0.0005, -0.0007, -0.02};
@@ -355,13 +362,17 @@ TEST_CASE("lens blur spreads an edge but keeps the image level", "[sim][render]"
   ColorSensorParams sharp = noiseless(), soft = noiseless();
   soft.optical_blur_px = 0.7;
   const CellScene scene;
-  const RgbdFrame a = RgbdRenderer(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), sharp).render(scene, 0.0);
-  const RgbdFrame b = RgbdRenderer(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), soft).render(scene, 0.0);
+  const RgbdFrame a =
+      RgbdRenderer(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), sharp).render(scene, 0.0);
+  const RgbdFrame b =
+      RgbdRenderer(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), soft).render(scene, 0.0);
   CHECK_THAT(cv::mean(b.color)[1], WithinAbs(cv::mean(a.color)[1], 0.5));
   // across the line's far edge (row ~446) the blurred step is shallower
   auto step = [](const RgbdFrame& f) {
     int best = 0;
-    for (int v = 430; v < 460; ++v) best = std::max(best, std::abs(f.color.at<cv::Vec3b>(v, 400)[1] - f.color.at<cv::Vec3b>(v + 1, 400)[1]));
+    for (int v = 430; v < 460; ++v)
+      best =
+          std::max(best, std::abs(f.color.at<cv::Vec3b>(v, 400)[1] - f.color.at<cv::Vec3b>(v + 1, 400)[1]));
     return best;
   };
   CHECK(step(b) < step(a) - 20);
@@ -375,8 +386,9 @@ TEST_CASE("unusable renderer configurations are refused naming the field", "[sim
                     StartsWith("color.edge_samples_per_axis"));
   DepthSensorParams d;
   d.resolve_window = 4;
-  CHECK_THROWS_WITH(RgbdRenderer(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, d),
-                    StartsWith("depth.resolve_window"));
+  CHECK_THROWS_WITH(
+      RgbdRenderer(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, d),
+      StartsWith("depth.resolve_window"));
   Posed bad = Posed::Identity();
   bad.linear()(0, 1) = 0.1;
   CHECK_THROWS_WITH(RgbdRenderer(CameraIntrinsicsd{}, bad), StartsWith("world_T_camera"));

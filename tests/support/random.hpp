@@ -22,7 +22,9 @@ class Random {
   }
   Eigen::Vector3d unit() {
     Eigen::Vector3d v;
-    do { v = vector(); } while (v.norm() < 1e-3 || v.norm() > 1.0);
+    do {
+      v = vector();
+    } while (v.norm() < 1e-3 || v.norm() > 1.0);
     return v.normalized();
   }
   /// Rotation angle in [0, π]; one draw in five lands within 1e-12..1e-3 of π, one in

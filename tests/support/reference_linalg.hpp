@@ -11,7 +11,9 @@
 namespace stackpick::test {
 
 /// Singular values of A, descending.
-inline Eigen::VectorXd singular_values(const Eigen::MatrixXd& A) { return Eigen::JacobiSVD<Eigen::MatrixXd>(A).singularValues(); }
+inline Eigen::VectorXd singular_values(const Eigen::MatrixXd& A) {
+  return Eigen::JacobiSVD<Eigen::MatrixXd>(A).singularValues();
+}
 
 /// Full SVD of A (U and V square).
 inline Eigen::JacobiSVD<Eigen::MatrixXd> full_svd(const Eigen::MatrixXd& A) {
@@ -19,7 +21,8 @@ inline Eigen::JacobiSVD<Eigen::MatrixXd> full_svd(const Eigen::MatrixXd& A) {
 }
 
 /// The SVD-filtered damped least-squares solution Σ σᵢ/(σᵢ²+λ²) vᵢ uᵢᵀ b.
-inline Eigen::VectorXd svd_filtered_dls(const Eigen::MatrixXd& J, const Eigen::VectorXd& b, double lambda_sq) {
+inline Eigen::VectorXd svd_filtered_dls(const Eigen::MatrixXd& J, const Eigen::VectorXd& b,
+                                        double lambda_sq) {
   const auto svd = full_svd(J);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(J.cols());
   for (Eigen::Index i = 0; i < svd.singularValues().size(); ++i) {
@@ -36,7 +39,9 @@ inline Eigen::VectorXd pinv_solve(const Eigen::MatrixXd& J, const Eigen::VectorX
 }
 
 /// x = A⁻¹ b with a full-pivot LU.
-inline Eigen::VectorXd lu_solve(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) { return A.fullPivLu().solve(b); }
+inline Eigen::VectorXd lu_solve(const Eigen::MatrixXd& A, const Eigen::VectorXd& b) {
+  return A.fullPivLu().solve(b);
+}
 
 /// Eigenvalues of a symmetric matrix, ascending.
 inline Eigen::VectorXd symmetric_eigenvalues(const Eigen::MatrixXd& A) {

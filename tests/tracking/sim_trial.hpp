@@ -50,9 +50,9 @@ struct Scenario {
 
 /// One detection with the ground-truth notch it belongs to.
 struct Detection {
-  Eigen::Vector3d world = Eigen::Vector3d::Zero();  ///< detector output, W, m
-  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  ///< its pixel
-  int truth = -1;                                   ///< ground-truth notch index, -1: false detection
+  Eigen::Vector3d world = Eigen::Vector3d::Zero();        ///< detector output, W, m
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();        ///< its pixel
+  int truth = -1;                                         ///< ground-truth notch index, -1: false detection
   Eigen::Vector3d truth_world = Eigen::Vector3d::Zero();  ///< that notch's true position now
 };
 
@@ -114,14 +114,14 @@ inline std::vector<Frame> render_sequence(const Scenario& s, int frames) {
 struct Checkpoint {
   double time = 0;  ///< s of frames fed (first frame at t = 0)
   bool has_ours = false, has_thesis = false, moving = false;
-  double speed = 0, speed_std = 0;  ///< ours, m/s
-  double ours_rel = 0;              ///< |speed − truth| / truth (absolute m/s for a stopped belt)
-  double vy = 0, vy_std = 0;        ///< along-belt component and its σ, m/s
-  double vz = 0, vz_std = 0;        ///< the fitted normal (vertical) component, kept apart
+  double speed = 0, speed_std = 0;        ///< ours, m/s
+  double ours_rel = 0;                    ///< |speed − truth| / truth (absolute m/s for a stopped belt)
+  double vy = 0, vy_std = 0;              ///< along-belt component and its σ, m/s
+  double vz = 0, vz_std = 0;              ///< the fitted normal (vertical) component, kept apart
   double thesis_rel = 0, thesis_std = 0;  ///< the thesis's method, 1-s average
-  double pred_err = 0;              ///< worst horizontal |predicted − true| `horizon` s ahead, m
-  double pred_z = 0;                ///< worst horizontal error / predicted σ (per axis, larger)
-  int predictions = 0;              ///< confirmed notches predicted
+  double pred_err = 0;                    ///< worst horizontal |predicted − true| `horizon` s ahead, m
+  double pred_z = 0;                      ///< worst horizontal error / predicted σ (per axis, larger)
+  int predictions = 0;                    ///< confirmed notches predicted
 };
 
 /// A trial: the checkpoints and the detector's along-belt error over all frames fed.
@@ -198,7 +198,8 @@ inline Trial run_sim_trial(const std::vector<Frame>& frames, const std::vector<d
         // The notch rides on the belt: its true position later is now + v·horizon.
         const Eigen::Vector3d err = p->position - (d->truth_world + f.belt_velocity * horizon);
         c.pred_err = std::max(c.pred_err, std::hypot(err.x(), err.y()));
-        c.pred_z = std::max(c.pred_z, std::max(std::abs(err.x()) / p->sigma.x(), std::abs(err.y()) / p->sigma.y()));
+        c.pred_z =
+            std::max(c.pred_z, std::max(std::abs(err.x()) / p->sigma.x(), std::abs(err.y()) / p->sigma.y()));
         ++c.predictions;
       }
     }

@@ -15,22 +15,22 @@
 namespace stackpick::test {
 
 struct BeltScenario {
-  double speed = 0.019;                                        // m/s (Table 6.2 speeds)
-  Eigen::Vector3d direction = Eigen::Vector3d::UnitY();       // unit, in W
-  double start_time = -1e9;                                    // belt stopped before this (s)
+  double speed = 0.019;                                  // m/s (Table 6.2 speeds)
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitY();  // unit, in W
+  double start_time = -1e9;                              // belt stopped before this (s)
   double fps = 30.0;
-  double spacing = 0.155;                                      // m between notches
-  double fov_half = 0.45;                                      // along-belt half view (m)
-  double notch_x = 0.80 - 0.1205 - 0.0075;                     // mid of the protruding part
-  double notch_z = 0.105;                                      // stack top
+  double spacing = 0.155;                   // m between notches
+  double fov_half = 0.45;                   // along-belt half view (m)
+  double notch_x = 0.80 - 0.1205 - 0.0075;  // mid of the protruding part
+  double notch_z = 0.105;                   // stack top
   double camera_height = 1.0;
-  double sigma_along = 0.0003, sigma_across = 0.0003;          // m
-  double pixel_m = 0.00156, quantum_px = 0.125;                // along-belt quantisation
-  double depth_s = 0.08, baseline = 0.095, focal_px = 640.0;   // depth noise model
-  double jitter = 0.002;                                       // ± s, uniform
-  double p_miss = 0.02, p_drop = 0.01, p_false = 0.02;         // per notch / frame / frame
-  bool report_sigma = true;                                    // fill NotchMeasurement::sigma
-  std::vector<Eigen::Vector3d> static_clutter;                 // fixed false detections
+  double sigma_along = 0.0003, sigma_across = 0.0003;         // m
+  double pixel_m = 0.00156, quantum_px = 0.125;               // along-belt quantisation
+  double depth_s = 0.08, baseline = 0.095, focal_px = 640.0;  // depth noise model
+  double jitter = 0.002;                                      // ± s, uniform
+  double p_miss = 0.02, p_drop = 0.01, p_false = 0.02;        // per notch / frame / frame
+  bool report_sigma = true;                                   // fill NotchMeasurement::sigma
+  std::vector<Eigen::Vector3d> static_clutter;                // fixed false detections
   double sigma_height() const {
     const double z = camera_height - notch_z;
     return z * z * depth_s / (focal_px * baseline);
@@ -59,9 +59,7 @@ class BeltGenerator {
   Eigen::Vector3d truth(int k, double t) const {
     return Eigen::Vector3d(s_.notch_x, 0.0, s_.notch_z) + along(k, t) * s_.direction;
   }
-  Eigen::Vector3d velocity(double t) const {
-    return (t >= s_.start_time ? s_.speed : 0.0) * s_.direction;
-  }
+  Eigen::Vector3d velocity(double t) const { return (t >= s_.start_time ? s_.speed : 0.0) * s_.direction; }
 
   // Frames with nominal times 0, 1/fps, ... up to duration (dropped frames left out).
   std::vector<SynthFrame> sequence(double duration) {

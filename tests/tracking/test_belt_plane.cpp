@@ -22,8 +22,8 @@ using stackpick::test::SynthFrame;
 namespace {
 
 // Adds a frame-common error along @p axis: N(0, sigma) per frame plus drift·t.
-void add_common_error(std::vector<SynthFrame>& frames, const Eigen::Vector3d& axis, double sigma, double drift,
-                      std::uint64_t seed) {
+void add_common_error(std::vector<SynthFrame>& frames, const Eigen::Vector3d& axis, double sigma,
+                      double drift, std::uint64_t seed) {
   std::mt19937_64 gen(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   for (SynthFrame& f : frames) {
@@ -167,7 +167,8 @@ TEST_CASE("a tilted belt: speed and direction along the configured plane", "[tra
   ConveyorEstimatord est;
   for (const auto& f : gen.sequence(3.0)) REQUIRE(est.update(test::view(f)) == TrackingStatus::Ok);
   REQUIRE(est.estimate());
-  CHECK_THAT(est.estimate()->velocity.speed, Catch::Matchers::WithinRel(s.speed * std::cos(10.0 * pi<double> / 180.0), 0.005));
+  CHECK_THAT(est.estimate()->velocity.speed,
+             Catch::Matchers::WithinRel(s.speed * std::cos(10.0 * pi<double> / 180.0), 0.005));
 }
 
 TEST_CASE("belt_normal is validated at configuration time", "[tracking][belt_plane]") {

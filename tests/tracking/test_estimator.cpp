@@ -27,11 +27,14 @@ constexpr double kSpeeds[] = {0.014, 0.017, 0.019, 0.022, 0.024};
 constexpr int kSeeds = 40;
 }  // namespace
 
-TEST_CASE("speed error at the Table 6.2 speeds: ours vs the thesis's consecutive-frame method", "[tracking][estimator]") {
-  std::printf("\nspeed error over %d seeded runs per speed (|error|/speed, %%), 30 fps, noise per docs/tracking.md\n",
-              kSeeds);
-  std::printf("speed  | ours 1 s mean/worst | ours 3 s mean/worst | thesis 1 s mean/worst | thesis 3 s (1-s win) | "
-              "thesis 3 s (all) | pred 2 s worst (mm) | converged after (s) mean/worst\n");
+TEST_CASE("speed error at the Table 6.2 speeds: ours vs the thesis's consecutive-frame method",
+          "[tracking][estimator]") {
+  std::printf(
+      "\nspeed error over %d seeded runs per speed (|error|/speed, %%), 30 fps, noise per docs/tracking.md\n",
+      kSeeds);
+  std::printf(
+      "speed  | ours 1 s mean/worst | ours 3 s mean/worst | thesis 1 s mean/worst | thesis 3 s (1-s win) | "
+      "thesis 3 s (all) | pred 2 s worst (mm) | converged after (s) mean/worst\n");
   std::vector<double> all_z;
   for (double speed : kSpeeds) {
     std::vector<double> o1, o3, t1, t3, ta3, pred, conv;
@@ -55,10 +58,11 @@ TEST_CASE("speed error at the Table 6.2 speeds: ours vs the thesis's consecutive
     }
     const Stats so1 = Stats::of(o1), so3 = Stats::of(o3), st1 = Stats::of(t1), st3 = Stats::of(t3),
                 sta3 = Stats::of(ta3), sp = Stats::of(pred), sc = Stats::of(conv);
-    std::printf("%.3f  |   %.3f / %.3f     |   %.3f / %.3f     |   %.3f / %.3f       |   %.3f / %.3f      |"
-                "  %.3f / %.3f   |  %.3f               |  %.2f / %.2f\n",
-                speed, so1.mean, so1.worst, so3.mean, so3.worst, st1.mean, st1.worst, st3.mean, st3.worst, sta3.mean,
-                sta3.worst, sp.worst, sc.mean, sc.worst);
+    std::printf(
+        "%.3f  |   %.3f / %.3f     |   %.3f / %.3f     |   %.3f / %.3f       |   %.3f / %.3f      |"
+        "  %.3f / %.3f   |  %.3f               |  %.2f / %.2f\n",
+        speed, so1.mean, so1.worst, so3.mean, so3.worst, st1.mean, st1.worst, st3.mean, st3.worst, sta3.mean,
+        sta3.worst, sp.worst, sc.mean, sc.worst);
     CHECK(so1.mean <= 0.5);
     CHECK(so3.mean <= 0.2);
     CHECK(sp.worst <= 1.0);
@@ -161,8 +165,8 @@ TEST_CASE("measurements without sigmas: the residuals set the scale", "[tracking
   CHECK(rms > 0.5);
 }
 
-TEMPLATE_TEST_CASE("float and double reach the same accuracy, also with large timestamps", "[tracking][estimator]",
-                   float, double) {
+TEMPLATE_TEST_CASE("float and double reach the same accuracy, also with large timestamps",
+                   "[tracking][estimator]", float, double) {
   using S = TestType;
   for (int seed = 0; seed < 10; ++seed) {
     BeltScenario s;
@@ -181,7 +185,8 @@ TEMPLATE_TEST_CASE("float and double reach the same accuracy, also with large ti
         m.push_back(x);
       }
       REQUIRE(est.update(NotchFrame<S>{t0 + f.timestamp, m.data(), m.size()}) == TrackingStatus::Ok);
-      REQUIRE(ref.update(NotchFramed{t0 + f.timestamp, f.notches.data(), f.notches.size()}) == TrackingStatus::Ok);
+      REQUIRE(ref.update(NotchFramed{t0 + f.timestamp, f.notches.data(), f.notches.size()}) ==
+              TrackingStatus::Ok);
     }
     const double speed = static_cast<double>(est.estimate()->velocity.speed);
     CHECK(std::abs(speed - 0.022) / 0.022 < 0.003);
@@ -234,8 +239,10 @@ TEST_CASE("prediction: unknown IDs and no estimate give nullopt; a deleted track
 // disagrees with the belt's, the track is excluded, and it used to be predicted from its
 // last measurement, which carried the glitch 2 s ahead (3.3 mm). Here: six notches with
 // 0.2 mm noise; from 0.5 s on, notch 2's detections alternate +0.7 mm and a ramp to +4 mm.
-TEST_CASE("prediction: a track excluded for a run of biased detections is predicted from its samples, "
-          "not from its last one", "[tracking][estimator]") {
+TEST_CASE(
+    "prediction: a track excluded for a run of biased detections is predicted from its samples, "
+    "not from its last one",
+    "[tracking][estimator]") {
   const double v = 0.017, spacing = 0.155;
   std::mt19937_64 rng(2024);
   std::normal_distribution<double> noise(0.0, 0.0002);
@@ -267,7 +274,8 @@ TEST_CASE("prediction: a track excluded for a run of biased detections is predic
   CHECK(std::abs(err.y()) < 3 * p->sigma.y());
   // A prediction is never more certain than the detector's slowly varying bias.
   const ConveyorEstimatorParamsd defaults;
-  for (const TrackedNotch<double>* b = est.tracker().associations(); b != est.tracker().associations() + 6; ++b) {
+  for (const TrackedNotch<double>* b = est.tracker().associations(); b != est.tracker().associations() + 6;
+       ++b) {
     const auto q = est.predict(b->track_id, t + 2.0);
     REQUIRE(q);
     CHECK((q->sigma.array() >= defaults.position_bias.array()).all());
@@ -309,7 +317,8 @@ TEST_CASE("an empty belt for a whole window clears the estimate; new notches sta
   BeltGenerator again(s, 124);
   bool seen_unconverged = false;
   for (const auto& f : again.sequence(3.0)) {
-    REQUIRE(est.update(NotchFramed{t + f.timestamp, f.notches.data(), f.notches.size()}) == TrackingStatus::Ok);
+    REQUIRE(est.update(NotchFramed{t + f.timestamp, f.notches.data(), f.notches.size()}) ==
+            TrackingStatus::Ok);
     if (est.estimate() && !est.estimate()->converged) seen_unconverged = true;
   }
   CHECK(seen_unconverged);
@@ -320,8 +329,8 @@ TEST_CASE("an empty belt for a whole window clears the estimate; new notches sta
   CHECK(std::abs(est.estimate()->velocity.speed - 0.019) / 0.019 < 0.005);
 }
 
-TEMPLATE_TEST_CASE("noise-free constant motion: both estimators return the exact velocity", "[tracking][estimator]",
-                   float, double) {
+TEMPLATE_TEST_CASE("noise-free constant motion: both estimators return the exact velocity",
+                   "[tracking][estimator]", float, double) {
   using S = TestType;
   const Vector3<S> v(S(0.001), S(0.021), S(-0.0005));  // a slightly skewed belt
   // ... in its own plane: the normal closest to +z_W that is orthogonal to v.
@@ -337,8 +346,7 @@ TEMPLATE_TEST_CASE("noise-free constant motion: both estimators return the exact
   for (int i = 0; i < 60; ++i) {
     const double t = i / 30.0 + (i % 2 ? 0.001 : -0.001);  // jittered but exact stamps
     for (int k = 0; k < 4; ++k) {
-      m[static_cast<std::size_t>(k)].world =
-          Vector3<S>(S(0.67), S(-0.155 * k), S(0.105)) + v * S(t);
+      m[static_cast<std::size_t>(k)].world = Vector3<S>(S(0.67), S(-0.155 * k), S(0.105)) + v * S(t);
     }
     REQUIRE(est.update(NotchFrame<S>{t, m.data(), m.size()}) == TrackingStatus::Ok);
     REQUIRE(thesis.update(est.tracker()) == TrackingStatus::Ok);
@@ -377,7 +385,8 @@ TEST_CASE("the thesis's windowed mean of differences telescopes to the end-point
     thesis.update(est.tracker());
     if (est.tracker().associations()[0].confirmed) seen.push_back(m.world);
   }
-  const Eigen::Vector3d telescoped = (seen.back() - seen.front()) / (dt * static_cast<double>(seen.size() - 1));
+  const Eigen::Vector3d telescoped =
+      (seen.back() - seen.front()) / (dt * static_cast<double>(seen.size() - 1));
   // Reported in the belt plane (z = 0), the normal component apart.
   const Eigen::Vector3d in_plane(telescoped.x(), telescoped.y(), 0.0);
   CHECK((thesis.velocity()->velocity - in_plane).norm() < 1e-12);

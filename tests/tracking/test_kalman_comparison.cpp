@@ -42,7 +42,8 @@ Errors run(BeltScenario s, double t_eval, int seeds, std::uint64_t seed0) {
     const double truth = gen.velocity(frames.back().true_time).norm();
     const double denom = truth > 0 ? truth : 1.0;
     e.ls += std::abs(ls.estimate()->velocity.speed - truth) / denom / seeds;
-    for (int i = 0; i < 3; ++i) e.kf[i] += std::abs(kf[static_cast<std::size_t>(i)].speed() - truth) / denom / seeds;
+    for (int i = 0; i < 3; ++i)
+      e.kf[i] += std::abs(kf[static_cast<std::size_t>(i)].speed() - truth) / denom / seeds;
   }
   return e;
 }

@@ -25,12 +25,14 @@ namespace st = stackpick::sim_trial;
 namespace {
 
 void check_checkpoint(double speed, const st::Checkpoint& c) {
-  std::printf("%.3f m/s after %.0f s: ours %.3f %% (sigma %.3f %%), thesis (1-s avg) %.3f %%, worst prediction 2 s "
-              "ahead %.3f mm (%d notches, error/sigma <= %.1f)\n",
-              speed, c.time, 100 * c.ours_rel, 100 * c.speed_std / speed, 100 * c.thesis_rel, 1e3 * c.pred_err,
-              c.predictions, c.pred_z);
-  INFO(speed << " m/s after " << c.time << " s: ours " << 100 * c.ours_rel << " %, thesis " << 100 * c.thesis_rel
-              << " %, prediction " << 1e3 * c.pred_err << " mm over " << c.predictions << " notches, z " << c.pred_z);
+  std::printf(
+      "%.3f m/s after %.0f s: ours %.3f %% (sigma %.3f %%), thesis (1-s avg) %.3f %%, worst prediction 2 s "
+      "ahead %.3f mm (%d notches, error/sigma <= %.1f)\n",
+      speed, c.time, 100 * c.ours_rel, 100 * c.speed_std / speed, 100 * c.thesis_rel, 1e3 * c.pred_err,
+      c.predictions, c.pred_z);
+  INFO(speed << " m/s after " << c.time << " s: ours " << 100 * c.ours_rel << " %, thesis "
+             << 100 * c.thesis_rel << " %, prediction " << 1e3 * c.pred_err << " mm over " << c.predictions
+             << " notches, z " << c.pred_z);
   REQUIRE(c.has_ours);
   REQUIRE(c.has_thesis);
   CHECK(c.ours_rel <= (c.time < 2 ? 0.005 : 0.002));  // target: 0.5 % after 1 s, 0.2 % after 3 s
@@ -50,7 +52,8 @@ st::Checkpoint run_speed(double speed, std::uint64_t seed, double last) {
   s.distortion = true;
   s.seed = seed;
   const std::vector<st::Frame> frames = st::render_sequence(s, int(last * st::kFps) + 1);
-  const st::Trial r = st::run_sim_trial(frames, last > 1 ? std::vector<double>{1.0, last} : std::vector<double>{1.0});
+  const st::Trial r =
+      st::run_sim_trial(frames, last > 1 ? std::vector<double>{1.0, last} : std::vector<double>{1.0});
   CHECK(r.false_detections == 0);
   REQUIRE(r.checkpoints.size() == (last > 1 ? 2u : 1u));
   for (const st::Checkpoint& c : r.checkpoints) check_checkpoint(s.speed, c);
@@ -60,16 +63,18 @@ st::Checkpoint run_speed(double speed, std::uint64_t seed, double last) {
 }  // namespace
 
 // Two cases, so that ctest can run them in parallel.
-TEST_CASE("rendered sequence at 0.017 m/s with the D455-like lens: speed within 0.5 % after 1 s and 0.2 % after "
-          "3 s, predictions 2 s ahead within 1 mm of the ground truth, better than the thesis's method",
-          "[tracking][sim]") {
+TEST_CASE(
+    "rendered sequence at 0.017 m/s with the D455-like lens: speed within 0.5 % after 1 s and 0.2 % after "
+    "3 s, predictions 2 s ahead within 1 mm of the ground truth, better than the thesis's method",
+    "[tracking][sim]") {
   const st::Checkpoint c = run_speed(0.017, 2, test::kSanitized ? 1.0 : 3.0);
   CHECK(c.ours_rel < c.thesis_rel);  // 0.2 % against 3.2 %: the thesis's method averages the glitch in
 }
 
-TEST_CASE("rendered sequences at 0.014, 0.019, 0.022, 0.024 m/s with the D455-like lens: speed within 0.5 % and "
-          "predictions 2 s ahead within 1 mm after 1 s, better than the thesis's method on average",
-          "[tracking][sim]") {
+TEST_CASE(
+    "rendered sequences at 0.014, 0.019, 0.022, 0.024 m/s with the D455-like lens: speed within 0.5 % and "
+    "predictions 2 s ahead within 1 mm after 1 s, better than the thesis's method on average",
+    "[tracking][sim]") {
   if (test::kSanitized) {
     SUCCEED("skipped under the sanitizers (rendering cost); the 0.017 m/s case runs");
     return;

@@ -65,7 +65,8 @@ TEST_CASE("IDs survive a missed detection, dropped frames and timestamp jitter",
   CHECK(est.tracker().count(TrackState::Tentative) == 0);
 }
 
-TEST_CASE("without a velocity a long gap still keeps IDs while the gate covers max_speed", "[tracking][tracker]") {
+TEST_CASE("without a velocity a long gap still keeps IDs while the gate covers max_speed",
+          "[tracking][tracker]") {
   NotchTrackerd tracker;
   for (int i = 0; i < 5; ++i) {
     const auto m = three_notches(i / 30.0);
@@ -114,7 +115,8 @@ TEST_CASE("20 s at 0.024 m/s: one ID per notch as notches enter and leave, false
   }
 }
 
-TEST_CASE("a notch that left the view is deleted after max_coast and IDs are never reused", "[tracking][tracker]") {
+TEST_CASE("a notch that left the view is deleted after max_coast and IDs are never reused",
+          "[tracking][tracker]") {
   NotchTrackerParamsd p;
   p.max_coast = 0.5;
   NotchTrackerd tracker(p);
@@ -137,7 +139,8 @@ TEST_CASE("a notch that left the view is deleted after max_coast and IDs are nev
   CHECK(tracker.associations()[0].new_track);
 }
 
-TEMPLATE_TEST_CASE("bad frames are rejected with a status and change nothing", "[tracking][tracker]", float, double) {
+TEMPLATE_TEST_CASE("bad frames are rejected with a status and change nothing", "[tracking][tracker]", float,
+                   double) {
   using S = TestType;
   ConveyorEstimator<S> est;
   std::vector<NotchMeasurement<S>> m(2);
@@ -159,13 +162,15 @@ TEMPLATE_TEST_CASE("bad frames are rejected with a status and change nothing", "
   bad[0].sigma = Vector3<S>(S(-1), S(0), S(0));
   CHECK(est.update(NotchFrame<S>{1.0, bad.data(), bad.size()}) == TrackingStatus::InvalidSigma);
   CHECK(est.update(NotchFrame<S>{t_last, m.data(), m.size()}) == TrackingStatus::NonIncreasingTimestamp);
-  CHECK(est.update(NotchFrame<S>{t_last - 0.01, m.data(), m.size()}) == TrackingStatus::NonIncreasingTimestamp);
+  CHECK(est.update(NotchFrame<S>{t_last - 0.01, m.data(), m.size()}) ==
+        TrackingStatus::NonIncreasingTimestamp);
   CHECK(est.update(NotchFrame<S>{std::numeric_limits<double>::quiet_NaN(), m.data(), m.size()}) ==
         TrackingStatus::NonFiniteTimestamp);
   CHECK(est.update(NotchFrame<S>{1.0, nullptr, 2}) == TrackingStatus::NullMeasurements);
   std::vector<NotchMeasurement<S>> many(NotchTracker<S>::kMaxMeasurements + 1, m[0]);
   CHECK(est.update(NotchFrame<S>{1.0, many.data(), many.size()}) == TrackingStatus::TooManyMeasurements);
-  CHECK(std::string(to_string(TrackingStatus::NonIncreasingTimestamp)).find("timestamp") != std::string::npos);
+  CHECK(std::string(to_string(TrackingStatus::NonIncreasingTimestamp)).find("timestamp") !=
+        std::string::npos);
   // Nothing changed: same estimate, same tracks, and the next good frame is accepted.
   const auto after = *est.estimate();
   CHECK(after.velocity.velocity == before.velocity.velocity);

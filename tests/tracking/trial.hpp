@@ -22,7 +22,7 @@ inline int truth_of(const SynthFrame& f, const NotchMeasurementd& m) {
 }
 
 struct Checkpoint {
-  double time = 0;                 // nominal seconds of frames fed
+  double time = 0;  // nominal seconds of frames fed
   bool has_ours = false, has_thesis = false;
   double ours_rel = 0, ours_std_rel = 0, ours_z = 0;  // |speed error|/speed, std/speed, error/std
   double thesis_rel = 0;                              // thesis method, 1-s window
@@ -55,7 +55,8 @@ inline TrialResult run_trial(BeltGenerator& gen, const std::vector<double>& chec
     if (est.update(view(f)) != TrackingStatus::Ok) continue;
     thesis.update(est.tracker());
     thesis_all.update(est.tracker());
-    const bool last_before = fi + 1 == frames.size() || frames[fi + 1].true_time > checkpoint_times[next] + 1e-9;
+    const bool last_before =
+        fi + 1 == frames.size() || frames[fi + 1].true_time > checkpoint_times[next] + 1e-9;
     if (!(f.true_time <= checkpoint_times[next] + 1e-9 && last_before)) continue;
     Checkpoint c;
     c.time = checkpoint_times[next];
@@ -89,7 +90,8 @@ inline TrialResult run_trial(BeltGenerator& gen, const std::vector<double>& chec
     out.checkpoints.push_back(c);
     if (++next == checkpoint_times.size()) break;
   }
-  if (est.estimate() && est.estimate()->convergence_time) out.convergence_time = *est.estimate()->convergence_time;
+  if (est.estimate() && est.estimate()->convergence_time)
+    out.convergence_time = *est.estimate()->convergence_time;
   return out;
 }
 

@@ -75,8 +75,8 @@ inline Scene envelope_line(const std::vector<double>& notch_y) {
 /// A D455-like depth image from exact metres: noise σ = z²·s/(f·B), edge blur (pixels
 /// whose 5×5 neighbourhood spans a depth step become its mean: flying pixels), random
 /// holes and gross outliers, quantised to depth units.
-inline cv::Mat sensor_depth(const cv::Mat& metres, double depth_scale, std::uint32_t seed, double hole_fraction = 0.03,
-                            double outlier_fraction = 0.01) {
+inline cv::Mat sensor_depth(const cv::Mat& metres, double depth_scale, std::uint32_t seed,
+                            double hole_fraction = 0.03, double outlier_fraction = 0.01) {
   std::mt19937 gen(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::uniform_real_distribution<double> u01(0.0, 1.0);

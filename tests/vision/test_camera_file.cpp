@@ -160,8 +160,9 @@ TEST_CASE("camera files round-trip through YAML and JSON exactly", "[vision][cam
   save_camera_file(path, CameraFile{});
   const std::string text = read_text(path);
   CHECK_THAT(text, StartsWith("%YAML:1.0"));
-  for (const char* key : {"image_width:", "image_height:", "camera_matrix: !!opencv-matrix", "distortion_model:",
-                          "distortion_coefficients: !!opencv-matrix", "depth_scale:", "world_T_camera: !!opencv-matrix"})
+  for (const char* key : {"image_width:", "image_height:", "camera_matrix: !!opencv-matrix",
+                          "distortion_model:", "distortion_coefficients: !!opencv-matrix",
+                          "depth_scale:", "world_T_camera: !!opencv-matrix"})
     CHECK_THAT(text, Contains(key));
   CHECK_THAT(text, !Contains("depth_camera_matrix"));
   const CameraFile g = load_camera_file(path);
@@ -180,12 +181,14 @@ TEST_CASE("bad camera files name the file and the field", "[vision][camera_file]
             "non-finite");
   check_bad(variant("inf_fx", "data: [ 640., 0., 640.", "data: [ .inf, 0., 640."), "camera_matrix",
             "non-finite");
-  check_bad(variant("k_2x3", "rows: 3\n   cols: 3\n   dt: d\n   data: [ 640., 0., 640., 0., 640., 360., 0., 0., 1. ]",
+  check_bad(variant("k_2x3",
+                    "rows: 3\n   cols: 3\n   dt: d\n   data: [ 640., 0., 640., 0., 640., 360., 0., 0., 1. ]",
                     "rows: 2\n   cols: 3\n   dt: d\n   data: [ 640., 0., 640., 0., 640., 360. ]"),
             "camera_matrix", "must be 3x3");
   check_bad(variant("model", "distortion_model: plumb_bob", "distortion_model: rational_polynomial"),
             "distortion_model", "unknown distortion model 'rational_polynomial'");
-  check_bad(variant("no_model", "distortion_model: plumb_bob          # plumb_bob (OpenCV k1 k2 p1 p2 k3) or none\n", ""),
+  check_bad(variant("no_model",
+                    "distortion_model: plumb_bob          # plumb_bob (OpenCV k1 k2 p1 p2 k3) or none\n", ""),
             "distortion_model", "missing key");
   check_bad(variant("d_size", "cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]",
                     "cols: 8\n   dt: d\n   data: [ 0., 0., 0., 0., 0., 0., 0., 0. ]"),
@@ -197,11 +200,10 @@ TEST_CASE("bad camera files name the file and the field", "[vision][camera_file]
   check_bad(variant("scale", "depth_scale: 0.001", "depth_scale: -0.001"), "depth_scale", "positive");
   check_bad(variant("no_scale", "depth_scale: 0.001\n", ""), "depth_scale", "missing key");
   check_bad(variant("no_pose", "world_T_camera:", "camera_T_world:"), "world_T_camera", "missing key");
-  check_bad(variant("sheared", "data: [ 0., 1., 0., 0.80,", "data: [ 0.1, 1., 0., 0.80,"),
-            "world_T_camera", "not orthonormal");
+  check_bad(variant("sheared", "data: [ 0., 1., 0., 0.80,", "data: [ 0.1, 1., 0., 0.80,"), "world_T_camera",
+            "not orthonormal");
   check_bad(variant("mirror", "0., 0., -1., 1.0,", "0., 0., 1., 1.0,"), "world_T_camera", "reflection");
-  check_bad(variant("scaled", "0., 0., 0., 1. ]   #", "0., 0., 0., 2. ]   #"), "world_T_camera",
-            "last row");
+  check_bad(variant("scaled", "0., 0., 0., 1. ]   #", "0., 0., 0., 2. ]   #"), "world_T_camera", "last row");
   check_bad(variant("pose_3x4", "rows: 4\n   cols: 4", "rows: 3\n   cols: 4"), "world_T_camera", "");
   check_bad(variant("half_depth", "depth_scale: 0.001", "depth_scale: 0.001\ndepth_image_width: 640"),
             "depth_image_height", "missing key");
@@ -234,7 +236,8 @@ TEST_CASE("saving refuses what loading would refuse", "[vision][camera_file][err
   CHECK_THROWS_WITH(save_camera_file(scratch("s.yaml"), f), Contains("depth_scale"));
   f = CameraFile{};
   f.world_T_camera.linear()(0, 1) = 0.5;
-  CHECK_THROWS_WITH(save_camera_file(scratch("w.yaml"), f), Contains("world_T_camera: rotation is not orthonormal"));
+  CHECK_THROWS_WITH(save_camera_file(scratch("w.yaml"), f),
+                    Contains("world_T_camera: rotation is not orthonormal"));
   f = CameraFile{};
   f.depth_intrinsics = CameraIntrinsicsd{};
   CHECK_THROWS_WITH(save_camera_file(scratch("d.yaml"), f), Contains("color_T_depth"));

@@ -47,7 +47,8 @@ double worst_round_trip(const CameraModeld& cam, int stride, int& deprojected, i
 
 }  // namespace
 
-TEST_CASE("project after deproject is the identity to 1e-9 px over the whole image", "[vision][camera_model]") {
+TEST_CASE("project after deproject is the identity to 1e-9 px over the whole image",
+          "[vision][camera_model]") {
   int ok = 0, total = 0;
   SECTION("no distortion (the reference cell camera)") {
     const CameraModeld cam;
@@ -82,9 +83,11 @@ TEST_CASE("project after deproject is the identity to 1e-9 px over the whole ima
   }
 }
 
-TEST_CASE("deproject after project returns the point for rays in the field of view", "[vision][camera_model]") {
+TEST_CASE("deproject after project returns the point for rays in the field of view",
+          "[vision][camera_model]") {
   test::Random rng(6001);
-  for (const auto& k : {test::d455_color(), test::webcam_plumb_bob(), test::t265_fisheye(), CameraIntrinsicsd{}}) {
+  for (const auto& k :
+       {test::d455_color(), test::webcam_plumb_bob(), test::t265_fisheye(), CameraIntrinsicsd{}}) {
     const CameraModeld cam(k);
     for (int i = 0; i < 2000; ++i) {
       const double z = rng.uniform(0.3, 3.0);
@@ -98,11 +101,13 @@ TEST_CASE("deproject after project returns the point for rays in the field of vi
   }
 }
 
-TEST_CASE("plumb_bob agrees with cv::projectPoints and cv::undistortPoints", "[vision][camera_model][opencv]") {
+TEST_CASE("plumb_bob agrees with cv::projectPoints and cv::undistortPoints",
+          "[vision][camera_model][opencv]") {
   const CameraIntrinsicsd k = test::webcam_plumb_bob();
   const CameraModeld cam(k);
   const cv::Mat K = camera_matrix(k);
-  const cv::Mat D = (cv::Mat_<double>(1, 5) << k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
+  const cv::Mat D =
+      (cv::Mat_<double>(1, 5) << k.coeffs[0], k.coeffs[1], k.coeffs[2], k.coeffs[3], k.coeffs[4]);
   test::Random rng(6002);
   std::vector<cv::Point3d> pts;
   for (int i = 0; i < 500; ++i) {
@@ -196,7 +201,8 @@ Eigen::Vector3f rs_deproject(const CameraIntrinsicsf& k, const Eigen::Vector2f& 
 }
 }  // namespace
 
-TEST_CASE("inverse Brown-Conrady agrees with librealsense's current project and deproject", "[vision][camera_model][librealsense]") {
+TEST_CASE("inverse Brown-Conrady agrees with librealsense's current project and deproject",
+          "[vision][camera_model][librealsense]") {
   const CameraIntrinsicsd k = test::d455_color();
   const CameraModeld cam(k);
   const CameraIntrinsicsf kf = cast_intrinsics<float>(k);
@@ -208,20 +214,23 @@ TEST_CASE("inverse Brown-Conrady agrees with librealsense's current project and 
       REQUIRE(P);
       worst_project = std::max(worst_project, (rs_project(k, *P) - px).norm());
       const Eigen::Vector3f Q = rs_deproject(kf, px.cast<float>(), 1.0f);
-      worst_deproject_px = std::max(worst_deproject_px, (Q.cast<double>().head<2>() - P->head<2>()).norm() * k.fx);
+      worst_deproject_px =
+          std::max(worst_deproject_px, (Q.cast<double>().head<2>() - P->head<2>()).norm() * k.fx);
       // How far the lens moves this pixel from where a pinhole would put it.
-      max_shift = std::max(max_shift, (Eigen::Vector2d(P->x() * k.fx + k.cx, P->y() * k.fy + k.cy) - px).norm());
+      max_shift =
+          std::max(max_shift, (Eigen::Vector2d(P->x() * k.fx + k.cx, P->y() * k.fy + k.cy) - px).norm());
     }
   }
-  CHECK(worst_project <= 1e-9);         // same equations, double precision
-  CHECK(worst_deproject_px <= 2e-3);    // librealsense iterates in float, 10 times
+  CHECK(worst_project <= 1e-9);       // same equations, double precision
+  CHECK(worst_deproject_px <= 2e-3);  // librealsense iterates in float, 10 times
   // The documented figure: a D455 colour lens moves edge pixels by several pixels.
   CHECK(max_shift > 5.0);
   CHECK(max_shift < 15.0);
 }
 
 TEST_CASE("float cameras round-trip to float precision", "[vision][camera_model]") {
-  for (const auto& k : {test::d455_color(), test::webcam_plumb_bob(), test::t265_fisheye(), CameraIntrinsicsd{}}) {
+  for (const auto& k :
+       {test::d455_color(), test::webcam_plumb_bob(), test::t265_fisheye(), CameraIntrinsicsd{}}) {
     const CameraModelf cam(cast_intrinsics<float>(k));
     const CameraModeld camd(k);
     for (int v = 40; v < std::min(k.height, 700); v += 37) {

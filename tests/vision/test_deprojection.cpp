@@ -55,8 +55,8 @@ TEST_CASE("the thesis's closed form for an undistorted camera", "[vision][deproj
   CHECK(dp.deproject_at_depth(Eigen::Vector2d(640, 360), 0.0, p) == DeprojectionStatus::NoDepth);
 }
 
-TEMPLATE_TEST_CASE("a whole depth image becomes the same world cloud as per-pixel deprojection", "[vision][deprojection]",
-                   double, float) {
+TEMPLATE_TEST_CASE("a whole depth image becomes the same world cloud as per-pixel deprojection",
+                   "[vision][deprojection]", double, float) {
   using S = TestType;
   const Pose<S> T = cell_pose(0.03).template cast<S>();
   Deprojector<S> dp(CameraModel<S>(cast_intrinsics<S>(test::d455_color())), T, S(0.001));
@@ -64,7 +64,9 @@ TEMPLATE_TEST_CASE("a whole depth image becomes the same world cloud as per-pixe
   cv::Mat depth(720, 1280, CV_16UC1);
   test::Random rng(6101);
   for (int v = 0; v < 720; ++v)
-    for (int u = 0; u < 1280; ++u) depth.at<std::uint16_t>(v, u) = static_cast<std::uint16_t>(rng.integer(0, 10) == 0 ? 0 : rng.integer(400, 3000));
+    for (int u = 0; u < 1280; ++u)
+      depth.at<std::uint16_t>(v, u) =
+          static_cast<std::uint16_t>(rng.integer(0, 10) == 0 ? 0 : rng.integer(400, 3000));
   depth.at<std::uint16_t>(5, 5) = 50;  // below min_depth
   cv::Mat pts, valid;
   dp.make_cloud_buffers(pts, valid);
@@ -102,10 +104,12 @@ TEMPLATE_TEST_CASE("a whole depth image becomes the same world cloud as per-pixe
 }
 
 TEST_CASE("depth images are checked at the boundary, naming the field", "[vision][deprojection][errors]") {
-  CHECK_THROWS_WITH(validate_depth_image(cv::Mat(), 1280, 720, "f.csv: depth"), Contains("f.csv: depth: depth image is empty"));
+  CHECK_THROWS_WITH(validate_depth_image(cv::Mat(), 1280, 720, "f.csv: depth"),
+                    Contains("f.csv: depth: depth image is empty"));
   CHECK_THROWS_WITH(validate_depth_image(cv::Mat(720, 1280, CV_8UC1), 1280, 720, "depth"), Contains("8-bit"));
   CHECK_THROWS_WITH(validate_depth_image(cv::Mat(720, 1280, CV_8UC3), 1280, 720, "depth"), Contains("8-bit"));
-  CHECK_THROWS_WITH(validate_depth_image(cv::Mat(720, 1280, CV_32FC1), 1280, 720, "depth"), Contains("CV_16UC1"));
+  CHECK_THROWS_WITH(validate_depth_image(cv::Mat(720, 1280, CV_32FC1), 1280, 720, "depth"),
+                    Contains("CV_16UC1"));
   CHECK_THROWS_WITH(validate_depth_image(cv::Mat(480, 640, CV_16UC1), 1280, 720, "depth"),
                     Contains("640x480, expected 1280x720"));
   CHECK_NOTHROW(validate_depth_image(cv::Mat(720, 1280, CV_16UC1), 1280, 720, "depth"));
@@ -115,10 +119,12 @@ TEST_CASE("depth images are checked at the boundary, naming the field", "[vision
   CHECK_THROWS_WITH(Deprojectord(CameraModeld{}, Posed::Identity(), 0.0), Contains("depth_scale"));
   DeprojectionParamsd bad;
   bad.plane.inlier_threshold = -1;
-  CHECK_THROWS_WITH(Deprojectord(CameraModeld{}, Posed::Identity(), 0.001, bad), Contains("plane.inlier_threshold"));
+  CHECK_THROWS_WITH(Deprojectord(CameraModeld{}, Posed::Identity(), 0.001, bad),
+                    Contains("plane.inlier_threshold"));
 }
 
-TEST_CASE("the robust plane fit recovers a known plane under sensor noise, outliers and holes", "[vision][plane_fit]") {
+TEST_CASE("the robust plane fit recovers a known plane under sensor noise, outliers and holes",
+          "[vision][plane_fit]") {
   test::Random rng(6102);
   const Eigen::Vector3d n_true = Eigen::Vector3d(0.03, -0.02, 1.0).normalized();
   const double d_true = 0.105;
@@ -156,11 +162,12 @@ TEST_CASE("the robust plane fit recovers a known plane under sensor noise, outli
   CHECK(fit_plane(line.data(), 5, PlaneFitParamsd{}).status == PlaneFitStatus::TooFewPoints);
 }
 
-TEST_CASE("notch depth strategies on an analytic envelope line: the plane fit is best", "[vision][deprojection][strategies]") {
+TEST_CASE("notch depth strategies on an analytic envelope line: the plane fit is best",
+          "[vision][deprojection][strategies]") {
   const std::vector<double> notch_y{-0.31, -0.155, 0.0, 0.155, 0.31};
   const test::Scene scene = test::envelope_line(notch_y);
-  const DepthStrategy strategies[] = {DepthStrategy::AtPixel, DepthStrategy::WindowMedian, DepthStrategy::BoxCentroid,
-                                      DepthStrategy::PlaneFit};
+  const DepthStrategy strategies[] = {DepthStrategy::AtPixel, DepthStrategy::WindowMedian,
+                                      DepthStrategy::BoxCentroid, DepthStrategy::PlaneFit};
   for (const double tilt : {0.0, 0.035}) {  // level, and 2° off level about the belt axis
     const Posed T = cell_pose(tilt);
     const CameraModeld cam(test::d455_color());
@@ -196,21 +203,22 @@ TEST_CASE("notch depth strategies on an analytic envelope line: the plane fit is
       }
     }
     double rms[4];
-    for (int s = 0; s < 4; ++s) rms[s] = n[s] ? std::sqrt(sq[s] / n[s]) : std::numeric_limits<double>::infinity();
+    for (int s = 0; s < 4; ++s)
+      rms[s] = n[s] ? std::sqrt(sq[s] / n[s]) : std::numeric_limits<double>::infinity();
     if (report()) {
       std::printf("tilt %.3f rad:", tilt);
       for (int s = 0; s < 4; ++s) {
         std::sort(errs[s].begin(), errs[s].end());
         std::printf("  %s rms %.3f / median %.3f / max %.3f mm (%d)", to_string(strategies[s]), 1e3 * rms[s],
-                    errs[s].empty() ? 0.0 : 1e3 * errs[s][errs[s].size() / 2], errs[s].empty() ? 0.0 : 1e3 * errs[s].back(),
-                    n[s]);
+                    errs[s].empty() ? 0.0 : 1e3 * errs[s][errs[s].size() / 2],
+                    errs[s].empty() ? 0.0 : 1e3 * errs[s].back(), n[s]);
       }
       std::printf("\n");
     }
     INFO("tilt " << tilt << " rms " << rms[0] << " " << rms[1] << " " << rms[2] << " " << rms[3]);
-    CHECK(n[3] == 30);            // the plane fit never fails here
-    CHECK(rms[3] < 3e-4);         // sub-millimetre
-    CHECK(rms[3] < rms[2]);       // better than the thesis's bounding-box centroid
-    CHECK(rms[0] > 5e-3);         // the notch pixel itself sees the belt through the thin notch
+    CHECK(n[3] == 30);       // the plane fit never fails here
+    CHECK(rms[3] < 3e-4);    // sub-millimetre
+    CHECK(rms[3] < rms[2]);  // better than the thesis's bounding-box centroid
+    CHECK(rms[0] > 5e-3);    // the notch pixel itself sees the belt through the thin notch
   }
 }

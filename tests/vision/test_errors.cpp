@@ -51,15 +51,51 @@ TEST_CASE("camera model: non-finite, behind-the-camera and zero-depth input give
 }
 
 TEST_CASE("noise model and plane-fit parameters are refused naming the field", "[vision][errors]") {
-  CHECK(argument_of([] { StereoNoiseModeld m; m.baseline = 0; validate_noise_model(m); }) == "noise.baseline");
-  CHECK(argument_of([] { StereoNoiseModeld m; m.focal_px = kNan; validate_noise_model(m); }) == "noise.focal_px");
-  CHECK(argument_of([] { StereoNoiseModeld m; m.subpixel = -1; validate_noise_model(m); }) == "noise.subpixel");
-  CHECK(argument_of([] { StereoNoiseModeld m; m.pixel_sigma = kInf; validate_noise_model(m); }) == "noise.pixel_sigma");
-  CHECK(argument_of([] { PlaneFitParamsd p; p.inlier_threshold = 0; validate_plane_fit_params(p); }) == "plane.inlier_threshold");
-  CHECK(argument_of([] { PlaneFitParamsd p; p.ransac_iterations = 0; validate_plane_fit_params(p); }) == "plane.ransac_iterations");
-  CHECK(argument_of([] { PlaneFitParamsd p; p.irls_iterations = -1; validate_plane_fit_params(p); }) == "plane.irls_iterations");
-  CHECK(argument_of([] { PlaneFitParamsd p; p.huber_delta = kNan; validate_plane_fit_params(p); }) == "plane.huber_delta");
-  CHECK(argument_of([] { PlaneFitParamsd p; p.min_inliers = 2; validate_plane_fit_params(p); }) == "plane.min_inliers");
+  CHECK(argument_of([] {
+          StereoNoiseModeld m;
+          m.baseline = 0;
+          validate_noise_model(m);
+        }) == "noise.baseline");
+  CHECK(argument_of([] {
+          StereoNoiseModeld m;
+          m.focal_px = kNan;
+          validate_noise_model(m);
+        }) == "noise.focal_px");
+  CHECK(argument_of([] {
+          StereoNoiseModeld m;
+          m.subpixel = -1;
+          validate_noise_model(m);
+        }) == "noise.subpixel");
+  CHECK(argument_of([] {
+          StereoNoiseModeld m;
+          m.pixel_sigma = kInf;
+          validate_noise_model(m);
+        }) == "noise.pixel_sigma");
+  CHECK(argument_of([] {
+          PlaneFitParamsd p;
+          p.inlier_threshold = 0;
+          validate_plane_fit_params(p);
+        }) == "plane.inlier_threshold");
+  CHECK(argument_of([] {
+          PlaneFitParamsd p;
+          p.ransac_iterations = 0;
+          validate_plane_fit_params(p);
+        }) == "plane.ransac_iterations");
+  CHECK(argument_of([] {
+          PlaneFitParamsd p;
+          p.irls_iterations = -1;
+          validate_plane_fit_params(p);
+        }) == "plane.irls_iterations");
+  CHECK(argument_of([] {
+          PlaneFitParamsd p;
+          p.huber_delta = kNan;
+          validate_plane_fit_params(p);
+        }) == "plane.huber_delta");
+  CHECK(argument_of([] {
+          PlaneFitParamsd p;
+          p.min_inliers = 2;
+          validate_plane_fit_params(p);
+        }) == "plane.min_inliers");
 }
 
 TEST_CASE("fit_plane reports unusable point sets with a status, never a NaN plane", "[vision][errors]") {
@@ -67,10 +103,11 @@ TEST_CASE("fit_plane reports unusable point sets with a status, never a NaN plan
   CHECK(fit_plane<double>(nullptr, 100, p).status == PlaneFitStatus::TooFewPoints);
   std::vector<Eigen::Vector3d> pts(10, Eigen::Vector3d(0, 0, 1));
   CHECK(fit_plane(pts.data(), pts.size(), p).status == PlaneFitStatus::TooFewPoints);  // < min_inliers
-  pts.assign(200, Eigen::Vector3d(0.1, 0.2, 1.0));  // coincident
+  pts.assign(200, Eigen::Vector3d(0.1, 0.2, 1.0));                                     // coincident
   const auto coincident = fit_plane(pts.data(), pts.size(), p);
   CHECK(coincident.status != PlaneFitStatus::Ok);
-  for (int i = 0; i < 200; ++i) pts[std::size_t(i)] = Eigen::Vector3d(0.001 * i, 0.002 * i, 1.0);  // collinear
+  for (int i = 0; i < 200; ++i)
+    pts[std::size_t(i)] = Eigen::Vector3d(0.001 * i, 0.002 * i, 1.0);  // collinear
   const auto collinear = fit_plane(pts.data(), pts.size(), p);
   CHECK(collinear.status != PlaneFitStatus::Ok);
   pts.assign(200, Eigen::Vector3d(kNan, 0, 1));
@@ -80,7 +117,8 @@ TEST_CASE("fit_plane reports unusable point sets with a status, never a NaN plan
     if (r->status == PlaneFitStatus::Ok) CHECK(r->plane.normal.allFinite());
 }
 
-TEST_CASE("load_camera_file on an empty file, a folder and plain text names the path", "[vision][camera_file][errors]") {
+TEST_CASE("load_camera_file on an empty file, a folder and plain text names the path",
+          "[vision][camera_file][errors]") {
   const std::string dir = std::string(STACKPICK_TEST_DATA_DIR) + "/cameras";
   const std::string empty = "stackpick_test_errors_empty.yaml", text = "stackpick_test_errors_text.yaml";
   std::ofstream(empty).close();
@@ -97,7 +135,8 @@ TEST_CASE("load_camera_file on an empty file, a folder and plain text names the 
   std::remove(text.c_str());
 }
 
-TEST_CASE("Deprojector: per-frame problems are statuses, nothing is thrown", "[vision][deprojection][errors]") {
+TEST_CASE("Deprojector: per-frame problems are statuses, nothing is thrown",
+          "[vision][deprojection][errors]") {
   CameraIntrinsicsd k;
   k.width = 64;
   k.height = 48;
@@ -110,11 +149,13 @@ TEST_CASE("Deprojector: per-frame problems are statuses, nothing is thrown", "[v
   depth.at<std::uint16_t>(10, 10) = 0;  // a hole
   DeprojectedPointd out;
   const cv::Rect box(8, 8, 40, 30);
-  CHECK(d.deproject(Eigen::Vector2d(20, 20), depth, box, DepthStrategy::AtPixel, out) == DeprojectionStatus::Ok);
+  CHECK(d.deproject(Eigen::Vector2d(20, 20), depth, box, DepthStrategy::AtPixel, out) ==
+        DeprojectionStatus::Ok);
   CHECK(d.deproject(Eigen::Vector2d(kNan, 20), depth, box, out) == DeprojectionStatus::OutsideImage);
   CHECK(d.deproject(Eigen::Vector2d(-5, 20), depth, box, out) == DeprojectionStatus::OutsideImage);
   CHECK(d.deproject(Eigen::Vector2d(20, 200), depth, box, out) == DeprojectionStatus::OutsideImage);
-  CHECK(d.deproject(Eigen::Vector2d(10, 10), depth, box, DepthStrategy::AtPixel, out) == DeprojectionStatus::NoDepth);
+  CHECK(d.deproject(Eigen::Vector2d(10, 10), depth, box, DepthStrategy::AtPixel, out) ==
+        DeprojectionStatus::NoDepth);
   CHECK(d.deproject(Eigen::Vector2d(20, 20), depth, cv::Rect(), DepthStrategy::PlaneFit, out) ==
         DeprojectionStatus::NoRegion);
   CHECK(d.deproject(Eigen::Vector2d(20, 20), depth, cv::Rect(), DepthStrategy::BoxCentroid, out) ==
@@ -122,7 +163,8 @@ TEST_CASE("Deprojector: per-frame problems are statuses, nothing is thrown", "[v
   const cv::Mat d8(48, 64, CV_8UC1, cv::Scalar(100)), small(24, 32, CV_16UC1, cv::Scalar(1000));
   CHECK(d.deproject(Eigen::Vector2d(20, 20), d8, box, out) == DeprojectionStatus::BadImage);
   CHECK(d.deproject(Eigen::Vector2d(20, 20), small, box, out) == DeprojectionStatus::BadImage);
-  CHECK(d.deproject_at_depth(Eigen::Vector2d(20, 20), 0.01, out) == DeprojectionStatus::NoDepth);  // < min_depth
+  CHECK(d.deproject_at_depth(Eigen::Vector2d(20, 20), 0.01, out) ==
+        DeprojectionStatus::NoDepth);  // < min_depth
   CHECK(d.deproject_at_depth(Eigen::Vector2d(20, 20), kNan, out) == DeprojectionStatus::NoDepth);
   const cv::Mat zeros = cv::Mat::zeros(48, 64, CV_16UC1);
   CHECK(d.deproject(Eigen::Vector2d(20, 20), zeros, box, DepthStrategy::WindowMedian, out) ==
@@ -134,9 +176,11 @@ TEST_CASE("Deprojector: per-frame problems are statuses, nothing is thrown", "[v
   d.make_cloud_buffers(points, valid);
   CHECK(d.world_cloud(depth, points, valid) == DeprojectionStatus::Ok);
   CHECK(d.world_cloud(small, points, valid) == DeprojectionStatus::BadImage);
-  CHECK_THROWS_WITH(validate_depth_image(d8, 64, 48, "frames.csv: depth"), StartsWith("frames.csv: depth: depth image is 8-bit"));
+  CHECK_THROWS_WITH(validate_depth_image(d8, 64, 48, "frames.csv: depth"),
+                    StartsWith("frames.csv: depth: depth image is 8-bit"));
   CHECK_THROWS_WITH(validate_depth_image(small, 64, 48, "depth"), StartsWith("depth: depth image is 32x24"));
-  CHECK_THROWS_WITH(validate_depth_image(cv::Mat(), 64, 48, "depth"), StartsWith("depth: depth image is empty"));
+  CHECK_THROWS_WITH(validate_depth_image(cv::Mat(), 64, 48, "depth"),
+                    StartsWith("depth: depth image is empty"));
 }
 
 TEST_CASE("load_camera_file refuses the fuzzer's damaged matrix headers by name, without a huge allocation",
@@ -145,7 +189,8 @@ TEST_CASE("load_camera_file refuses the fuzzer's damaged matrix headers by name,
   // allocated 48 GB before any check), ROS rows/cols that overflowed rows * cols, an empty
   // nested key (std::length_error from cv::FileStorage::open).
   const std::string dir = std::string(STACKPICK_TEST_DATA_DIR) + "/../fuzz/regressions/camera_file/";
-  for (const char* name : {"opencv_matrix_bad_cols.yaml", "rows_cols_int_overflow.yaml", "empty_key_length_error.yaml"}) {
+  for (const char* name :
+       {"opencv_matrix_bad_cols.yaml", "rows_cols_int_overflow.yaml", "empty_key_length_error.yaml"}) {
     const std::string path = dir + name;
     REQUIRE(std::ifstream(path).good());
     try {

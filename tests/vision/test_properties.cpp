@@ -32,8 +32,8 @@ CameraIntrinsicsd random_camera(test::Random& rng, DistortionModel model) {
     case DistortionModel::None: break;
     case DistortionModel::PlumbBob:
     case DistortionModel::InverseBrownConrady:
-      k.coeffs = {rng.uniform(-0.3, 0.3), rng.uniform(-0.1, 0.1), rng.uniform(-2e-3, 2e-3), rng.uniform(-2e-3, 2e-3),
-                  rng.uniform(-0.05, 0.05)};
+      k.coeffs = {rng.uniform(-0.3, 0.3), rng.uniform(-0.1, 0.1), rng.uniform(-2e-3, 2e-3),
+                  rng.uniform(-2e-3, 2e-3), rng.uniform(-0.05, 0.05)};
       break;
     case DistortionModel::KannalaBrandt:
       k.coeffs = {rng.uniform(-0.05, 0.05), rng.uniform(-0.02, 0.02), rng.uniform(-0.01, 0.01),
@@ -79,8 +79,8 @@ TEST_CASE("project(deproject(pixel, depth)) is the pixel on random cameras of ev
         worst_point = std::max(worst_point, (*again - *p).norm() / z);
       }
     }
-    INFO("model " << to_string(model) << ": " << accepted << " of " << total << " pixels accepted, " << boundary
-                   << " not re-invertible after projection");
+    INFO("model " << to_string(model) << ": " << accepted << " of " << total << " pixels accepted, "
+                  << boundary << " not re-invertible after projection");
     // Measured: plumb_bob 3, inverse_brown_conrady 157, kannala_brandt 1 per 10^6
     // (docs/reliability.md: the Newton inverse refuses a pixel a rounding error away
     // from one it accepted; reported). Bounded so a regression shows.
@@ -91,7 +91,8 @@ TEST_CASE("project(deproject(pixel, depth)) is the pixel on random cameras of ev
   }
 }
 
-TEST_CASE("deproject(project(point)) is the point for random points in view", "[vision][camera_model][property]") {
+TEST_CASE("deproject(project(point)) is the point for random points in view",
+          "[vision][camera_model][property]") {
   test::Random rng(1302);
   const int cameras = 500 / kScale, per_camera = 400;
   double worst = 0;

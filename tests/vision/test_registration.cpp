@@ -104,8 +104,8 @@ TEST_CASE("registration reproduces the colour camera's depth of a stepped scene"
         bad += err > 0.0015 ? 1 : 0;  // 1 mm quantisation of input and output, plus resampling
       }
     if (std::getenv("STACKPICK_REPORT"))
-      std::printf("fill %d: interior %d, covered %.4f%%, >1.5 mm %d, worst %.2f mm, holes %d\n", static_cast<int>(fill),
-                  interior, 100.0 * covered / interior, bad, 1e3 * worst, holes);
+      std::printf("fill %d: interior %d, covered %.4f%%, >1.5 mm %d, worst %.2f mm, holes %d\n",
+                  static_cast<int>(fill), interior, 100.0 * covered / interior, bad, 1e3 * worst, holes);
     INFO("fill " << static_cast<int>(fill) << " covered " << covered << "/" << interior << " bad " << bad);
     // Away from depth steps every colour pixel gets the right depth: nearest-surface
     // occlusion keeps the belt seen only by the depth camera from overwriting the boxes.
@@ -148,12 +148,15 @@ TEST_CASE("hole filling closes small gaps only, and never bridges a depth step",
   CHECK(cv::countNonZero(out) == full);
 }
 
-TEST_CASE("registration rejects bad images: at configuration with names, per frame with a status", "[vision][registration][errors]") {
-  Registrationd reg(CameraModeld(test::d455_depth()), CameraModeld(test::d455_color()), color_T_depth(), 0.001);
+TEST_CASE("registration rejects bad images: at configuration with names, per frame with a status",
+          "[vision][registration][errors]") {
+  Registrationd reg(CameraModeld(test::d455_depth()), CameraModeld(test::d455_color()), color_T_depth(),
+                    0.001);
   CHECK_THROWS_WITH(reg.check_depth_image(cv::Mat(480, 848, CV_8UC1), "cam.yaml: depth"),
                     Contains("cam.yaml: depth: depth image is 8-bit"));
   CHECK_THROWS_WITH(reg.check_depth_image(cv::Mat(), "depth"), Contains("empty"));
-  CHECK_THROWS_WITH(reg.check_depth_image(cv::Mat(720, 1280, CV_16UC1), "depth"), Contains("expected 848x480"));
+  CHECK_THROWS_WITH(reg.check_depth_image(cv::Mat(720, 1280, CV_16UC1), "depth"),
+                    Contains("expected 848x480"));
   CHECK(reg.align(cv::Mat(480, 848, CV_8UC1, cv::Scalar(3))) == RegistrationStatus::BadImage);
   CHECK(reg.align(cv::Mat()) == RegistrationStatus::BadImage);
   cv::Mat wrong(480, 848, CV_16UC1);

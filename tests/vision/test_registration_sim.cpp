@@ -21,7 +21,8 @@ struct Comparison {
 // Compares registered depth (units) with the exact colour-frame z (m) on the colour pixels
 // the depth camera can see, away from depth steps (where a footprint legitimately mixes
 // two surfaces).
-Comparison compare(const cv::Mat& registered, const cv::Mat& exact, double depth_scale, const RgbdRenderer& rig) {
+Comparison compare(const cv::Mat& registered, const cv::Mat& exact, double depth_scale,
+                   const RgbdRenderer& rig) {
   const CameraModeld& color = rig.color_camera();
   const CameraModeld& depth = rig.depth_camera();
   const Posed depth_T_color = rig.world_T_depth().inverse(Eigen::Isometry) * rig.world_T_camera();
@@ -34,7 +35,9 @@ Comparison compare(const cv::Mat& registered, const cv::Mat& exact, double depth
   for (int v = 0; v < exact.rows; ++v)
     for (int u = 0; u < exact.cols; ++u) {
       const float z = exact.at<float>(v, u);
-      if (!(z > 0.0f) || dmax.at<float>(v, u) - dmin.at<float>(v, u) > 0.002f || !valid.at<std::uint8_t>(v, u)) continue;
+      if (!(z > 0.0f) || dmax.at<float>(v, u) - dmin.at<float>(v, u) > 0.002f ||
+          !valid.at<std::uint8_t>(v, u))
+        continue;
       const auto p_color = color.deproject(Eigen::Vector2d(u, v), z);
       if (!p_color) continue;
       const auto px = depth.project(depth_T_color * *p_color);
@@ -59,13 +62,14 @@ TEST_CASE("registration of the simulator's separate depth camera equals the colo
           "[vision][registration][sim]") {
   CellScene scene;  // the reference cell: envelope line, notches, rails, clutter
   DepthSensorParams ideal;
-  ideal.noise = false;       // no noise, no holes: only the 1 mm quantisation remains
+  ideal.noise = false;  // no noise, no holes: only the 1 mm quantisation remains
   ideal.edge_blur_px = 0.0;
   ideal.resolve_window = 1;
   const DepthCameraSetup depth_camera;  // 848x480, 59 mm beside the colour camera
-  const RgbdRenderer unaligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, ideal,
-                               depth_camera);
-  const RgbdRenderer aligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, ideal);
+  const RgbdRenderer unaligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{},
+                               ideal, depth_camera);
+  const RgbdRenderer aligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{},
+                             ideal);
   const double t = 1.5;
   const RgbdFrame raw = unaligned.render(scene, t, 7);
   const RgbdFrame truth = aligned.render(scene, t, 7);
@@ -92,11 +96,12 @@ TEST_CASE("registration with the simulator's sensor noise keeps the noise model'
   CellScene scene;
   const DepthCameraSetup depth_camera;
   const DepthSensorParams noisy;  // D455-like defaults: sigma = z^2 s/(f B), holes, edge blur
-  const RgbdRenderer unaligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, noisy,
-                               depth_camera);
+  const RgbdRenderer unaligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{},
+                               noisy, depth_camera);
   DepthSensorParams ideal;
   ideal.noise = false;
-  const RgbdRenderer aligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, ideal);
+  const RgbdRenderer aligned(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{},
+                             ideal);
   const RgbdFrame raw = unaligned.render(scene, 0.5, 11);
   const RgbdFrame truth = aligned.render(scene, 0.5, 11);
   Registrationd reg = Registrationd::from_camera_file(unaligned.camera_file());

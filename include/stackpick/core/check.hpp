@@ -25,7 +25,8 @@ namespace detail {
 #if defined(__GNUC__) || defined(__clang__)
 __attribute__((noinline, cold))
 #endif
-inline void throw_invalid_argument(const std::string& argument, const std::string& reason) {
+inline void
+throw_invalid_argument(const std::string& argument, const std::string& reason) {
   throw InvalidArgument(argument, reason);
 }
 
@@ -75,7 +76,8 @@ void check_non_negative(T x, const Name& name) {
 /// @throws InvalidArgument "<name>: must be in [lo, hi]"
 template <typename T, typename Name>
 void check_in_range(T x, T lo, T hi, const Name& name) {
-  if (!(x >= lo && x <= hi)) detail::throw_invalid_argument(name, "must be in " + detail::range_text(lo, hi, false, false));
+  if (!(x >= lo && x <= hi))
+    detail::throw_invalid_argument(name, "must be in " + detail::range_text(lo, hi, false, false));
 }
 
 /// @brief Throws unless lo < @p x ≤ hi (NaN fails): a range open at its lower end, such
@@ -83,7 +85,8 @@ void check_in_range(T x, T lo, T hi, const Name& name) {
 /// @throws InvalidArgument "<name>: must be in (lo, hi]"
 template <typename T, typename Name>
 void check_in_range_open_low(T x, T lo, T hi, const Name& name) {
-  if (!(x > lo && x <= hi)) detail::throw_invalid_argument(name, "must be in " + detail::range_text(lo, hi, true, false));
+  if (!(x > lo && x <= hi))
+    detail::throw_invalid_argument(name, "must be in " + detail::range_text(lo, hi, true, false));
 }
 
 }  // namespace stackpick

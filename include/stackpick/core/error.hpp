@@ -44,7 +44,8 @@ namespace detail {
 #if defined(__GNUC__) || defined(__clang__)
 __attribute__((noinline, cold))
 #endif
-inline void throw_invalid_argument(const char* argument, const std::string& reason) {
+inline void
+throw_invalid_argument(const char* argument, const std::string& reason) {
   throw InvalidArgument(argument, reason);
 }
 
@@ -53,8 +54,8 @@ inline void throw_invalid_argument(const char* argument, const std::string& reas
 
 /// Throws stackpick::InvalidArgument(argument, reason) unless @p condition holds.
 /// Always active (also under NDEBUG): it guards the public boundary.
-#define STACKPICK_CHECK(condition, argument, reason)                          \
-  do {                                                                        \
+#define STACKPICK_CHECK(condition, argument, reason)                                     \
+  do {                                                                                   \
     if (!(condition)) ::stackpick::detail::throw_invalid_argument((argument), (reason)); \
   } while (false)
 

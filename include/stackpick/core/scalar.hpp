@@ -41,10 +41,14 @@ template <typename Scalar>
 struct Tolerance {
   static_assert(std::is_floating_point<Scalar>::value, "Scalar must be a floating-point type");
   /// Relative tolerance of "equal" in algebra (small-angle branches and the like).
-  static constexpr Scalar epsilon() { return std::is_same<Scalar, float>::value ? Scalar(1e-5) : Scalar(1e-12); }
+  static constexpr Scalar epsilon() {
+    return std::is_same<Scalar, float>::value ? Scalar(1e-5) : Scalar(1e-12);
+  }
   /// Max ‖RᵀR − I‖ (and |det R − 1|) accepted as a rotation at the public boundary.
   /// Loose enough for matrices printed to ~8 digits in calibration files.
-  static constexpr Scalar rotation() { return std::is_same<Scalar, float>::value ? Scalar(1e-4) : Scalar(1e-6); }
+  static constexpr Scalar rotation() {
+    return std::is_same<Scalar, float>::value ? Scalar(1e-4) : Scalar(1e-6);
+  }
 };
 
 namespace detail {
@@ -59,7 +63,9 @@ bool all_finite(const Eigen::DenseBase<Derived>& m) {
 }
 
 template <typename Scalar>
-constexpr Scalar square(Scalar x) { return x * x; }
+constexpr Scalar square(Scalar x) {
+  return x * x;
+}
 
 }  // namespace detail
 }  // namespace stackpick

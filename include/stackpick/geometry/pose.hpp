@@ -42,8 +42,7 @@ void validate_rotation(const Eigen::MatrixBase<Derived>& R, const char* name,
  * @throws InvalidArgument naming @p name when it is not.
  */
 template <typename Scalar>
-void validate_pose(const Pose<Scalar>& T, const char* name,
-                   Scalar tol = Tolerance<Scalar>::rotation()) {
+void validate_pose(const Pose<Scalar>& T, const char* name, Scalar tol = Tolerance<Scalar>::rotation()) {
   STACKPICK_CHECK(detail::all_finite(T.translation()), name, "translation has non-finite entries");
   validate_rotation(T.linear(), name, tol);
 }
@@ -92,15 +91,17 @@ Pose<Scalar> make_pose(const Eigen::Quaternion<Scalar>& q, const Eigen::MatrixBa
  * @throws InvalidArgument naming @p name otherwise.
  */
 template <typename Derived>
-Pose<typename Derived::Scalar> pose_from_matrix(const Eigen::MatrixBase<Derived>& M, const char* name,
+Pose<typename Derived::Scalar> pose_from_matrix(
+    const Eigen::MatrixBase<Derived>& M, const char* name,
     typename Derived::Scalar tol = Tolerance<typename Derived::Scalar>::rotation()) {
   using Scalar = typename Derived::Scalar;
   static_assert(Derived::RowsAtCompileTime == 4 && Derived::ColsAtCompileTime == 4,
                 "pose_from_matrix expects a 4x4 matrix");
   STACKPICK_CHECK(detail::all_finite(M), name, "matrix has non-finite entries");
-  const Scalar row_err = (M.template block<1, 4>(3, 0) -
-                          Eigen::Matrix<Scalar, 1, 4>(Scalar(0), Scalar(0), Scalar(0), Scalar(1)))
-                             .cwiseAbs().maxCoeff();
+  const Scalar row_err =
+      (M.template block<1, 4>(3, 0) - Eigen::Matrix<Scalar, 1, 4>(Scalar(0), Scalar(0), Scalar(0), Scalar(1)))
+          .cwiseAbs()
+          .maxCoeff();
   STACKPICK_CHECK(row_err <= tol, name, "last row is not (0 0 0 1): not a rigid transform");
   const Matrix3<Scalar> R = M.template block<3, 3>(0, 0);
   validate_rotation(R, name, tol);

@@ -22,9 +22,7 @@ template <typename Derived>
 Matrix3<typename Derived::Scalar> hat(const Eigen::MatrixBase<Derived>& w) {
   using Scalar = typename Derived::Scalar;
   Matrix3<Scalar> S;
-  S << Scalar(0), -w(2), w(1),
-       w(2), Scalar(0), -w(0),
-       -w(1), w(0), Scalar(0);
+  S << Scalar(0), -w(2), w(1), w(2), Scalar(0), -w(0), -w(1), w(0), Scalar(0);
   return S;
 }
 
@@ -41,7 +39,7 @@ template <typename Scalar>
 Matrix3<Scalar> exp_so3_unchecked(const Vector3<Scalar>& w) {
   const Scalar th2 = w.squaredNorm();
   const Matrix3<Scalar> W = hat(w);
-  Scalar a, b;  // sin θ / θ and (1 − cos θ) / θ²
+  Scalar a, b;               // sin θ / θ and (1 − cos θ) / θ²
   if (th2 < Scalar(1e-8)) {  // Taylor: next terms are below double rounding at this size
     a = Scalar(1) - th2 / Scalar(6) + th2 * th2 / Scalar(120);
     b = Scalar(0.5) - th2 / Scalar(24) + th2 * th2 / Scalar(720);
@@ -60,8 +58,8 @@ Vector3<Scalar> log_so3_unchecked(const Matrix3<Scalar>& R) {
   if (q.w() < Scalar(0)) q.coeffs() = -q.coeffs();  // pick the hemisphere with θ ≤ π
   const Vector3<Scalar> v = q.vec();
   const Scalar sn = v.norm();  // sin(θ/2)
-  const Scalar w = q.w();       // cos(θ/2)
-  Scalar k;                     // θ / sin(θ/2)
+  const Scalar w = q.w();      // cos(θ/2)
+  Scalar k;                    // θ / sin(θ/2)
   if (sn < Scalar(1e-8)) {
     // θ ≈ 2 sn / w (1 − sn²/(3 w²)); w ≈ 1 here.
     k = Scalar(2) / w * (Scalar(1) - sn * sn / (Scalar(3) * w * w));

@@ -53,7 +53,9 @@ class Twist {
   friend Twist operator*(Scalar s, const Twist& t) { return t * s; }
 
   template <typename NewScalar>
-  Twist<NewScalar> cast() const { return Twist<NewScalar>(coeffs_.template cast<NewScalar>()); }
+  Twist<NewScalar> cast() const {
+    return Twist<NewScalar>(coeffs_.template cast<NewScalar>());
+  }
 
  private:
   Vector6Type coeffs_;

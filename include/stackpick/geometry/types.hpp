@@ -14,15 +14,22 @@
 
 namespace stackpick {
 
-template <typename Scalar> using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-template <typename Scalar> using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
-template <typename Scalar> using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
-template <typename Scalar> using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
-template <typename Scalar> using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
-template <typename Scalar> using Quaternion = Eigen::Quaternion<Scalar>;
+template <typename Scalar>
+using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+template <typename Scalar>
+using Vector6 = Eigen::Matrix<Scalar, 6, 1>;
+template <typename Scalar>
+using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+template <typename Scalar>
+using Matrix4 = Eigen::Matrix<Scalar, 4, 4>;
+template <typename Scalar>
+using Matrix6 = Eigen::Matrix<Scalar, 6, 6>;
+template <typename Scalar>
+using Quaternion = Eigen::Quaternion<Scalar>;
 
 /// A rigid transform a_T_b (rotation and translation in metres), Eigen's Isometry.
-template <typename Scalar> using Pose = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
+template <typename Scalar>
+using Pose = Eigen::Transform<Scalar, 3, Eigen::Isometry>;
 STACKPICK_SCALAR_ALIASES(Pose);
 
 }  // namespace stackpick

@@ -73,7 +73,8 @@ namespace detail::kin {
 #if defined(__GNUC__) || defined(__clang__)
 __attribute__((noinline, cold))
 #endif
-inline void throw_invalid_field(const std::string& argument, const std::string& reason) {
+inline void
+throw_invalid_field(const std::string& argument, const std::string& reason) {
   throw InvalidArgument(argument, reason);
 }
 
@@ -103,12 +104,12 @@ class SerialChain {
   static_assert(std::is_floating_point<Scalar_>::value, "Scalar must be a floating-point type");
 
  public:
-  using Scalar = Scalar_;                        ///< float or double
-  static constexpr int dof = N;                  ///< number of joints
+  using Scalar = Scalar_;                           ///< float or double
+  static constexpr int dof = N;                     ///< number of joints
   using JointVector = Eigen::Matrix<Scalar, N, 1>;  ///< joint positions (rad) or speeds (rad/s)
   /// Geometric Jacobian: rows (v; ω), v = velocity of the tool point, ω = angular velocity.
   using Jacobian = Eigen::Matrix<Scalar, 6, N>;
-  using Limits = JointLimits<N, Scalar>;         ///< this chain's limits type
+  using Limits = JointLimits<N, Scalar>;                ///< this chain's limits type
   using DhTable = std::array<DhParameters<Scalar>, N>;  ///< one DH row per joint
 
   /**
@@ -127,9 +128,12 @@ class SerialChain {
       : dh_(dh), convention_(convention), limits_(limits), flange_T_tool_(Pose<Scalar>::Identity()) {
     for (int i = 0; i < N; ++i) {
       const DhParameters<Scalar>& p = dh[static_cast<std::size_t>(i)];
-      if (!std::isfinite(p.a)) detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".a"), "not finite");
-      if (!std::isfinite(p.alpha)) detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".alpha"), "not finite");
-      if (!std::isfinite(p.d)) detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".d"), "not finite");
+      if (!std::isfinite(p.a))
+        detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".a"), "not finite");
+      if (!std::isfinite(p.alpha))
+        detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".alpha"), "not finite");
+      if (!std::isfinite(p.d))
+        detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".d"), "not finite");
       if (!std::isfinite(p.theta_offset))
         detail::kin::throw_invalid_field(detail::kin::indexed("dh", i, ".theta_offset"), "not finite");
       cos_alpha_[static_cast<std::size_t>(i)] = std::cos(p.alpha);
@@ -137,14 +141,17 @@ class SerialChain {
     }
     for (int i = 0; i < N; ++i) {
       const Scalar lo = limits.lower(i), hi = limits.upper(i), v = limits.max_velocity(i);
-      if (!std::isfinite(lo)) detail::kin::throw_invalid_field(detail::kin::indexed("limits.lower", i), "not finite");
-      if (!std::isfinite(hi)) detail::kin::throw_invalid_field(detail::kin::indexed("limits.upper", i), "not finite");
+      if (!std::isfinite(lo))
+        detail::kin::throw_invalid_field(detail::kin::indexed("limits.lower", i), "not finite");
+      if (!std::isfinite(hi))
+        detail::kin::throw_invalid_field(detail::kin::indexed("limits.upper", i), "not finite");
       if (!(lo <= hi))
-        detail::kin::throw_invalid_field(detail::kin::indexed("limits.upper", i),
-                                    "lower limit " + std::to_string(lo) + " > upper limit " + std::to_string(hi));
+        detail::kin::throw_invalid_field(
+            detail::kin::indexed("limits.upper", i),
+            "lower limit " + std::to_string(lo) + " > upper limit " + std::to_string(hi));
       if (!std::isfinite(v) || !(v > Scalar(0)))
         detail::kin::throw_invalid_field(detail::kin::indexed("limits.max_velocity", i),
-                                    "must be finite and > 0 (got " + std::to_string(v) + ")");
+                                         "must be finite and > 0 (got " + std::to_string(v) + ")");
     }
     set_tool(flange_T_tool);
   }
@@ -174,7 +181,8 @@ class SerialChain {
    *   reference point the tool point: (v_tool; ω) = J_base · q̇ — the same quantity
    *   KDL's ChainJntToJacSolver returns for a chain ending at the tool.
    */
-  void forward_and_jacobian(const JointVector& q, Pose<Scalar>& base_T_tool, Jacobian& J_base) const noexcept {
+  void forward_and_jacobian(const JointVector& q, Pose<Scalar>& base_T_tool,
+                            Jacobian& J_base) const noexcept {
     Matrix3<Scalar> R = Matrix3<Scalar>::Identity();
     Vector3<Scalar> p = Vector3<Scalar>::Zero();
     std::array<Vector3<Scalar>, N> axis, origin;
@@ -257,20 +265,20 @@ class SerialChain {
       }
       const Vector3<Scalar> x = ct * R.col(0) + st * R.col(1);  // Rz(θ)
       const Vector3<Scalar> y = ct * R.col(1) - st * R.col(0);
-      p += dh.d * R.col(2) + dh.a * x;                          // Tz(d) Tx(a)
+      p += dh.d * R.col(2) + dh.a * x;  // Tz(d) Tx(a)
       const Vector3<Scalar> z = R.col(2);
-      R.col(0) = x;                                             // Rx(α)
+      R.col(0) = x;  // Rx(α)
       R.col(1) = ca * y + sa * z;
       R.col(2) = ca * z - sa * y;
     } else {
       const Vector3<Scalar> y = ca * R.col(1) + sa * R.col(2);  // Rx(α_{i-1})
       const Vector3<Scalar> z = ca * R.col(2) - sa * R.col(1);
-      p += dh.a * R.col(0);                                     // Tx(a_{i-1})
-      const Vector3<Scalar> x = ct * R.col(0) + st * y;         // Rz(θ)
+      p += dh.a * R.col(0);                              // Tx(a_{i-1})
+      const Vector3<Scalar> x = ct * R.col(0) + st * y;  // Rz(θ)
       R.col(1) = ct * y - st * R.col(0);
       R.col(0) = x;
       R.col(2) = z;
-      p += dh.d * z;                                            // Tz(d)
+      p += dh.d * z;  // Tz(d)
       // Joint i turns about the new z axis.
       if (axis) {
         *axis = z;

@@ -35,7 +35,8 @@ SerialChain<6, Scalar> make_ur(double d1, double a2, double a3, double d4, doubl
   limits.upper.setConstant(Scalar(2) * pi<Scalar>);
   limits.lower = -limits.upper;
   for (int i = 0; i < 6; ++i)
-    limits.max_velocity(i) = Scalar(max_velocity_deg_s[static_cast<std::size_t>(i)] * 3.141592653589793238 / 180.0);
+    limits.max_velocity(i) =
+        Scalar(max_velocity_deg_s[static_cast<std::size_t>(i)] * 3.141592653589793238 / 180.0);
   return SerialChain<6, Scalar>(dh, DhConvention::Standard, limits);
 }
 
@@ -48,7 +49,7 @@ SerialChain<6, Scalar> make_ur(double d1, double a2, double a3, double d4, doubl
 template <typename Scalar = double>
 SerialChain<6, Scalar> ur3() {
   return detail::kin::make_ur<Scalar>(0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819,
-                                 {180, 180, 180, 360, 360, 360});
+                                      {180, 180, 180, 360, 360, 360});
 }
 
 /**
@@ -58,7 +59,7 @@ SerialChain<6, Scalar> ur3() {
 template <typename Scalar = double>
 SerialChain<6, Scalar> ur5() {
   return detail::kin::make_ur<Scalar>(0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823,
-                                 {180, 180, 180, 180, 180, 180});
+                                      {180, 180, 180, 180, 180, 180});
 }
 
 /**
@@ -69,7 +70,7 @@ SerialChain<6, Scalar> ur5() {
 template <typename Scalar = double>
 SerialChain<6, Scalar> ur10() {
   return detail::kin::make_ur<Scalar>(0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922,
-                                 {120, 120, 180, 180, 180, 180});
+                                      {120, 120, 180, 180, 180, 180});
 }
 
 /**
@@ -79,7 +80,7 @@ SerialChain<6, Scalar> ur10() {
 template <typename Scalar = double>
 SerialChain<6, Scalar> ur10e() {
   return detail::kin::make_ur<Scalar>(0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655,
-                                 {120, 120, 180, 180, 180, 180});
+                                      {120, 120, 180, 180, 180, 180});
 }
 
 }  // namespace stackpick

@@ -54,13 +54,13 @@ struct IkSolutions {
   using Scalar = Scalar_;                           ///< float or double
   using JointVector = Eigen::Matrix<Scalar, 6, 1>;  ///< joint angles (rad)
   static constexpr int capacity = 8;                ///< at most 8 solutions
-  static constexpr std::uint8_t kShoulder = 1;      ///< θ1 = φ + π − asin(d4/r) instead of φ + asin(d4/r)
-  static constexpr std::uint8_t kWrist = 2;         ///< θ5 = −acos(·) instead of +acos(·)
-  static constexpr std::uint8_t kElbow = 4;         ///< θ3 = −acos(·) instead of +acos(·)
+  static constexpr std::uint8_t kShoulder = 1;  ///< θ1 = φ + π − asin(d4/r) instead of φ + asin(d4/r)
+  static constexpr std::uint8_t kWrist = 2;     ///< θ5 = −acos(·) instead of +acos(·)
+  static constexpr std::uint8_t kElbow = 4;     ///< θ3 = −acos(·) instead of +acos(·)
 
-  std::array<JointVector, capacity> q;      ///< the solutions (rad), each within the joint limits
+  std::array<JointVector, capacity> q;          ///< the solutions (rad), each within the joint limits
   std::array<std::uint8_t, capacity> branch{};  ///< branch bits of each solution
-  int count = 0;                            ///< number of valid entries in q
+  int count = 0;                                ///< number of valid entries in q
 
   /// @brief True when the target has no solution within the joint limits.
   bool empty() const noexcept { return count == 0; }
@@ -82,11 +82,17 @@ template <typename Scalar>
 struct UrIkTolerance {
   /// |cos| arguments up to 1 + reach() are clamped (targets on the workspace boundary,
   /// such as a straight elbow, come back from FK a few ulps outside).
-  static constexpr Scalar reach() { return std::is_same<Scalar, float>::value ? Scalar(1e-5) : Scalar(1e-10); }
+  static constexpr Scalar reach() {
+    return std::is_same<Scalar, float>::value ? Scalar(1e-5) : Scalar(1e-10);
+  }
   /// |sin θ5| below this is the wrist singularity: q6 is taken from the hint.
-  static constexpr Scalar singular() { return std::is_same<Scalar, float>::value ? Scalar(1e-6) : Scalar(1e-12); }
+  static constexpr Scalar singular() {
+    return std::is_same<Scalar, float>::value ? Scalar(1e-6) : Scalar(1e-12);
+  }
   /// Solutions closer than this (rad, every joint, modulo 2π) are duplicates.
-  static constexpr Scalar duplicate() { return std::is_same<Scalar, float>::value ? Scalar(1e-4) : Scalar(1e-9); }
+  static constexpr Scalar duplicate() {
+    return std::is_same<Scalar, float>::value ? Scalar(1e-4) : Scalar(1e-9);
+  }
 };
 
 /// Standard-DH link transform Rz(θ) Tz(d) Tx(a) Rx(α) from cos/sin of α and of θ (the
@@ -135,10 +141,10 @@ std::optional<Scalar> nearest_equivalent(Scalar theta, Scalar target, Scalar lo,
 template <typename Scalar_>
 class UrInverseKinematics {
  public:
-  using Scalar = Scalar_;                              ///< float or double
-  using Chain = SerialChain<6, Scalar>;                ///< the chain type it solves
-  using JointVector = typename Chain::JointVector;     ///< joint angles (rad)
-  using Solutions = IkSolutions<Scalar>;               ///< all solutions of one query
+  using Scalar = Scalar_;                           ///< float or double
+  using Chain = SerialChain<6, Scalar>;             ///< the chain type it solves
+  using JointVector = typename Chain::JointVector;  ///< joint angles (rad)
+  using Solutions = IkSolutions<Scalar>;            ///< all solutions of one query
 
   /**
    * @brief Checks that @p chain has the UR geometry and prepares the closed form.
@@ -156,12 +162,15 @@ class UrInverseKinematics {
     const Scalar alpha[6] = {hp, Scalar(0), Scalar(0), hp, -hp, Scalar(0)};
     for (int i = 0; i < 6; ++i) {
       const auto& r = dh[static_cast<std::size_t>(i)];
-      STACKPICK_CHECK(std::abs(r.alpha - alpha[i]) <= tol, "chain",
-                      "dh[" + std::to_string(i) + "].alpha differs from the UR geometry (pi/2, 0, 0, pi/2, -pi/2, 0)");
+      STACKPICK_CHECK(
+          std::abs(r.alpha - alpha[i]) <= tol, "chain",
+          "dh[" + std::to_string(i) + "].alpha differs from the UR geometry (pi/2, 0, 0, pi/2, -pi/2, 0)");
       if (i != 1 && i != 2)
-        STACKPICK_CHECK(std::abs(r.a) <= tol, "chain", "dh[" + std::to_string(i) + "].a must be 0 for the UR geometry");
+        STACKPICK_CHECK(std::abs(r.a) <= tol, "chain",
+                        "dh[" + std::to_string(i) + "].a must be 0 for the UR geometry");
       if (i == 1 || i == 2)
-        STACKPICK_CHECK(std::abs(r.d) <= tol, "chain", "dh[" + std::to_string(i) + "].d must be 0 for the UR geometry");
+        STACKPICK_CHECK(std::abs(r.d) <= tol, "chain",
+                        "dh[" + std::to_string(i) + "].d must be 0 for the UR geometry");
     }
     STACKPICK_CHECK(std::abs(dh[1].a) > tol && std::abs(dh[2].a) > tol, "chain",
                     "dh[1].a and dh[2].a (upper arm, forearm) must be non-zero");
@@ -232,7 +241,8 @@ class UrInverseKinematics {
       const Scalar c5 = z6.dot(z1), zx = z1.dot(x6), zy = z1.dot(y6);
       const Scalar abs_s5 = std::hypot(zx, zy);
       const Pose<Scalar> A1inv =
-          detail::kin::dh_standard<Scalar>(Scalar(0), Scalar(0), Scalar(1), d1_, c1, s1).inverse(Eigen::Isometry);
+          detail::kin::dh_standard<Scalar>(Scalar(0), Scalar(0), Scalar(1), d1_, c1, s1)
+              .inverse(Eigen::Isometry);
       for (int ib5 = 0; ib5 < 2; ++ib5) {
         const Scalar s5 = ib5 == 0 ? abs_s5 : -abs_s5;
         const Scalar th5 = std::atan2(s5, c5);
@@ -246,8 +256,10 @@ class UrInverseKinematics {
           s6 = -zy / s5;
           th6 = std::atan2(s6, c6);
         }
-        const Pose<Scalar> A5 = detail::kin::dh_standard<Scalar>(Scalar(0), Scalar(0), Scalar(-1), d5_, c5, s5);
-        const Pose<Scalar> A6 = detail::kin::dh_standard<Scalar>(Scalar(0), Scalar(1), Scalar(0), d6_, c6, s6);
+        const Pose<Scalar> A5 =
+            detail::kin::dh_standard<Scalar>(Scalar(0), Scalar(0), Scalar(-1), d5_, c5, s5);
+        const Pose<Scalar> A6 =
+            detail::kin::dh_standard<Scalar>(Scalar(0), Scalar(1), Scalar(0), d6_, c6, s6);
         const Pose<Scalar> T14 = A1inv * T * (A5 * A6).inverse(Eigen::Isometry);
         const Scalar px = T14.translation().x(), py = T14.translation().y();
         const Scalar c3 = (px * px + py * py - a2_ * a2_ - a3_ * a3_) / (Scalar(2) * a2_ * a3_);
@@ -266,9 +278,12 @@ class UrInverseKinematics {
           bool ok = true;
           for (int i = 0; i < 6 && ok; ++i) {
             const std::optional<Scalar> v = detail::kin::nearest_equivalent<Scalar>(
-                detail::kin::wrap_to_pi(theta[i] - offset_(i)), reference(i),
-                chain_.limits().lower(i), chain_.limits().upper(i));
-            if (v) q(i) = *v; else ok = false;
+                detail::kin::wrap_to_pi(theta[i] - offset_(i)), reference(i), chain_.limits().lower(i),
+                chain_.limits().upper(i));
+            if (v)
+              q(i) = *v;
+            else
+              ok = false;
           }
           if (!ok || is_duplicate(out, q)) continue;
           out.q[static_cast<std::size_t>(out.count)] = q;
@@ -293,7 +308,8 @@ class UrInverseKinematics {
    * @return nullopt when the target has no solution within the limits, or when the
    *   target or the seed is non-finite.
    */
-  std::optional<JointVector> nearest(const Pose<Scalar>& base_T_tool, const JointVector& seed) const noexcept {
+  std::optional<JointVector> nearest(const Pose<Scalar>& base_T_tool,
+                                     const JointVector& seed) const noexcept {
     if (!detail::all_finite(seed)) return std::nullopt;
     const Solutions s = solve_near(base_T_tool, seed, seed(5));
     if (s.empty()) return std::nullopt;

@@ -20,17 +20,26 @@ namespace stackpick::detail {
 
 /// Largest |δ| handed to the polynomials.
 template <typename Scalar>
-constexpr Scalar batch_trig_reach() { return Scalar(0.3); }
+constexpr Scalar batch_trig_reach() {
+  return Scalar(0.3);
+}
 
 /// cos δ and sin δ for |δ| ≤ 0.3 (Taylor to δ¹⁴ and δ¹³; remainder < 1e-20).
 template <typename Scalar>
 inline void small_sincos(Scalar d, Scalar& c, Scalar& s) noexcept {
   const Scalar x2 = d * d;
-  s = d * (Scalar(1) + x2 * (Scalar(-1.0 / 6) + x2 * (Scalar(1.0 / 120) + x2 * (Scalar(-1.0 / 5040) +
-      x2 * (Scalar(1.0 / 362880) + x2 * (Scalar(-1.0 / 39916800) + x2 * Scalar(1.0 / 6227020800))))))) ;
-  c = Scalar(1) + x2 * (Scalar(-0.5) + x2 * (Scalar(1.0 / 24) + x2 * (Scalar(-1.0 / 720) +
-      x2 * (Scalar(1.0 / 40320) + x2 * (Scalar(-1.0 / 3628800) + x2 * (Scalar(1.0 / 479001600) +
-      x2 * Scalar(-1.0 / 87178291200))))))) ;
+  s = d * (Scalar(1) + x2 * (Scalar(-1.0 / 6) +
+                             x2 * (Scalar(1.0 / 120) + x2 * (Scalar(-1.0 / 5040) +
+                                                             x2 * (Scalar(1.0 / 362880) +
+                                                                   x2 * (Scalar(-1.0 / 39916800) +
+                                                                         x2 * Scalar(1.0 / 6227020800)))))));
+  c = Scalar(1) +
+      x2 * (Scalar(-0.5) +
+            x2 * (Scalar(1.0 / 24) +
+                  x2 * (Scalar(-1.0 / 720) +
+                        x2 * (Scalar(1.0 / 40320) +
+                              x2 * (Scalar(-1.0 / 3628800) +
+                                    x2 * (Scalar(1.0 / 479001600) + x2 * Scalar(-1.0 / 87178291200)))))));
 }
 
 /// cos δ and sin δ for |δ| ≤ 0.07 (Taylor to δ¹⁰ and δ⁹; remainder < 1e-20): the usual
@@ -39,14 +48,18 @@ template <typename Scalar>
 inline void tiny_sincos(Scalar d, Scalar& c, Scalar& s) noexcept {
   const Scalar x2 = d * d;
   s = d * (Scalar(1) + x2 * (Scalar(-1.0 / 6) + x2 * (Scalar(1.0 / 120) + x2 * (Scalar(-1.0 / 5040) +
-      x2 * Scalar(1.0 / 362880)))));
-  c = Scalar(1) + x2 * (Scalar(-0.5) + x2 * (Scalar(1.0 / 24) + x2 * (Scalar(-1.0 / 720) +
-      x2 * (Scalar(1.0 / 40320) + x2 * Scalar(-1.0 / 3628800)))));
+                                                                                x2 * Scalar(1.0 / 362880)))));
+  c = Scalar(1) +
+      x2 * (Scalar(-0.5) +
+            x2 * (Scalar(1.0 / 24) +
+                  x2 * (Scalar(-1.0 / 720) + x2 * (Scalar(1.0 / 40320) + x2 * Scalar(-1.0 / 3628800)))));
 }
 
 /// Largest |δ| handed to tiny_sincos().
 template <typename Scalar>
-constexpr Scalar batch_trig_tiny_reach() { return Scalar(0.07); }
+constexpr Scalar batch_trig_tiny_reach() {
+  return Scalar(0.07);
+}
 
 /// c[k] = cos(rate · s[k]), sn[k] = sin(rate · s[k]) for k < n, s[] nondecreasing.
 template <typename Scalar>

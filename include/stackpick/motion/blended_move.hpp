@@ -60,9 +60,9 @@ template <typename Scalar_, int Dof_>
 struct JointSamples {
   using Scalar = Scalar_;
   using Vector = Eigen::Matrix<Scalar, Dof_, 1>;  ///< joint positions (rad)
-  Vector start = Vector::Zero();  ///< rad, the joints at t = 0 (at rest)
-  std::vector<Scalar> time;       ///< s, strictly increasing, > 0; the last entry is the duration
-  std::vector<Vector> q;          ///< rad, the joints at time[k]; q.back() is the end (at rest)
+  Vector start = Vector::Zero();                  ///< rad, the joints at t = 0 (at rest)
+  std::vector<Scalar> time;  ///< s, strictly increasing, > 0; the last entry is the duration
+  std::vector<Vector> q;     ///< rad, the joints at time[k]; q.back() is the end (at rest)
 };
 
 /// Parameters of blend_moves().
@@ -99,10 +99,10 @@ inline const char* to_string(BlendStatus s) noexcept {
 template <typename Scalar_, int Dof_>
 struct BlendedMove {
   using Scalar = Scalar_;
-  using Vector = Eigen::Matrix<Scalar, Dof_, 1>;  ///< joint positions (rad)
+  using Vector = Eigen::Matrix<Scalar, Dof_, 1>;   ///< joint positions (rad)
   BlendStatus status = BlendStatus::InvalidInput;  ///< Ok: time/q hold the trajectory
-  std::vector<Scalar> time;  ///< s, (i + 1) · sample_period; the start (t = 0) is not stored
-  std::vector<Vector> q;     ///< rad, the joints at time[i]; q.back() is the last move's end
+  std::vector<Scalar> time;        ///< s, (i + 1) · sample_period; the start (t = 0) is not stored
+  std::vector<Vector> q;           ///< rad, the joints at time[i]; q.back() is the last move's end
   std::vector<Scalar> start_time;  ///< s, when each move starts (t_k)
   std::vector<Scalar> overlap;     ///< s, τ_k per waypoint (moves − 1 entries; 0: stops there)
   /// s, per move: when it hands over to the next one, the middle of the overlap window
@@ -110,7 +110,8 @@ struct BlendedMove {
   std::vector<Scalar> end_time;
   Scalar duration = Scalar(0);          ///< s
   Scalar stopped_duration = Scalar(0);  ///< s, the same moves resampled and stopping at every waypoint
-  Scalar max_speed_ratio = Scalar(0);   ///< largest |Δq_i / Δt| / max_velocity_i over the samples (≤ 1 + 1e-9 when the inputs are within the limits)
+  Scalar max_speed_ratio = Scalar(
+      0);  ///< largest |Δq_i / Δt| / max_velocity_i over the samples (≤ 1 + 1e-9 when the inputs are within the limits)
   Scalar max_acceleration_ratio = Scalar(0);  ///< largest |Δq̇_i / Δt| / joint_acceleration, from rest to rest
 
   bool ok() const noexcept { return status == BlendStatus::Ok; }  ///< a trajectory exists
@@ -179,8 +180,8 @@ BlendedMove<Scalar, Dof> blend_moves(const std::vector<JointSamples<Scalar, Dof>
   STACKPICK_CHECK(positive(p.sample_period), "blend.sample_period", "must be finite and > 0");
   STACKPICK_CHECK(positive(p.joint_acceleration), "blend.joint_acceleration", "must be finite and > 0");
   STACKPICK_CHECK(p.candidates >= 1, "blend.candidates", "must be >= 1");
-  STACKPICK_CHECK(detail::all_finite(max_velocity) && (max_velocity.array() > Scalar(0)).all(), "max_velocity",
-                  "must be finite and > 0");
+  STACKPICK_CHECK(detail::all_finite(max_velocity) && (max_velocity.array() > Scalar(0)).all(),
+                  "max_velocity", "must be finite and > 0");
   BlendedMove<Scalar, Dof> out;
   const std::size_t nm = moves.size();
   if (nm == 0 || max_overlap.size() + 1 != nm) return out;

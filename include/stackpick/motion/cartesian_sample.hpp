@@ -24,10 +24,10 @@ namespace stackpick {
 template <typename Scalar_>
 struct CartesianSample {
   using Scalar = Scalar_;
-  Scalar time = Scalar(0);                         ///< s, from the start of the segment
-  Pose<Scalar> pose = Pose<Scalar>::Identity();    ///< base_T_tcp
-  Twist<Scalar> twist;                             ///< (v_tcp, ω), base axes
-  Twist<Scalar> acceleration;                      ///< (a_tcp, ω̇), base axes
+  Scalar time = Scalar(0);                       ///< s, from the start of the segment
+  Pose<Scalar> pose = Pose<Scalar>::Identity();  ///< base_T_tcp
+  Twist<Scalar> twist;                           ///< (v_tcp, ω), base axes
+  Twist<Scalar> acceleration;                    ///< (a_tcp, ω̇), base axes
 };
 
 STACKPICK_SCALAR_ALIASES(CartesianSample);
@@ -131,8 +131,10 @@ inline void finish_pose_block(const Scalar* qx, const Scalar* qy, const Scalar* 
 #pragma GCC diagnostic pop
 #endif
   for (std::size_t j = 0; j < m; ++j) {
-    if (!(s[j] > Scalar(0))) out[j] = start;
-    else if (s[j] >= Scalar(1)) out[j] = end;
+    if (!(s[j] > Scalar(0)))
+      out[j] = start;
+    else if (s[j] >= Scalar(1))
+      out[j] = end;
   }
 }
 

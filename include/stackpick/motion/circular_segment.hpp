@@ -88,7 +88,8 @@ class CircularSegment {
     const Vector3<Scalar> uxv = u.cross(v);
     const Scalar r2 = u.norm() * v.norm();
     if (uxv.norm() <= detail::collinear_tolerance<Scalar>() * r2) {
-      STACKPICK_CHECK(u.dot(v) < Scalar(0), "end", "coincides with the start on the circle: a zero-length arc");
+      STACKPICK_CHECK(u.dot(v) < Scalar(0), "end",
+                      "coincides with the start on the circle: a zero-length arc");
       STACKPICK_CHECK(false, "normal",
                       "start, centre and end are collinear (a half circle): the arc's plane is ambiguous; "
                       "give the plane normal");
@@ -148,8 +149,9 @@ class CircularSegment {
     STACKPICK_CHECK(b.norm() > Scalar(0), "interim", "coincides with the start");
     STACKPICK_CHECK(e.norm() > Scalar(0), "end", "coincides with the start");
     const Vector3<Scalar> bxe = b.cross(e);
-    STACKPICK_CHECK(bxe.norm() > detail::collinear_tolerance<Scalar>() * b.norm() * e.norm(), "interim",
-                    "start, interim and end are collinear (or interim coincides with end): no circle through them");
+    STACKPICK_CHECK(
+        bxe.norm() > detail::collinear_tolerance<Scalar>() * b.norm() * e.norm(), "interim",
+        "start, interim and end are collinear (or interim coincides with end): no circle through them");
     // Circumcentre of the triangle (start, interim, end), relative to start.
     const Vector3<Scalar> rel =
         (e.squaredNorm() * bxe.cross(b) + b.squaredNorm() * e.cross(bxe)) / (Scalar(2) * bxe.squaredNorm());
@@ -239,11 +241,12 @@ class CircularSegment {
   void sample_from_trig(const ScalingSample<Scalar>& st, const Scalar* c, const Scalar* sn,
                         CartesianSample<Scalar>& out) const noexcept {
     write_pose(st.s, c, sn, out.pose);
-    const Vector3<Scalar> radial = c[1] * u_ + sn[1] * w_;       // P − C
-    const Vector3<Scalar> tangent = c[1] * w_ - sn[1] * u_;      // d(P − C)/dφ = n × (P − C)
+    const Vector3<Scalar> radial = c[1] * u_ + sn[1] * w_;   // P − C
+    const Vector3<Scalar> tangent = c[1] * w_ - sn[1] * u_;  // d(P − C)/dφ = n × (P − C)
     out.twist.linear() = (alpha_ * st.s_dot) * tangent;
     out.twist.angular() = slerp_.rotation_vector() * st.s_dot;
-    out.acceleration.linear() = (alpha_ * st.s_ddot) * tangent - (alpha_ * alpha_ * st.s_dot * st.s_dot) * radial;
+    out.acceleration.linear() =
+        (alpha_ * st.s_ddot) * tangent - (alpha_ * alpha_ * st.s_dot * st.s_dot) * radial;
     out.acceleration.angular() = slerp_.rotation_vector() * st.s_ddot;
   }
   ///@}
@@ -257,8 +260,8 @@ class CircularSegment {
   }
 
   /// Validates the poses and the centre; returns u = P_start − C.
-  static Vector3<Scalar> check_centre(const Pose<Scalar>& start, const Pose<Scalar>& end, const Vector3<Scalar>& c,
-                                      Scalar radius_tolerance) {
+  static Vector3<Scalar> check_centre(const Pose<Scalar>& start, const Pose<Scalar>& end,
+                                      const Vector3<Scalar>& c, Scalar radius_tolerance) {
     validate_pose(start, "start");
     validate_pose(end, "end");
     STACKPICK_CHECK(detail::all_finite(c), "centre", "has non-finite entries");
@@ -268,16 +271,17 @@ class CircularSegment {
     const Scalar rs = u.norm(), re = (end.translation() - c).norm();
     STACKPICK_CHECK(rs > Scalar(0), "centre", "coincides with the start position (zero radius)");
     STACKPICK_CHECK(std::abs(rs - re) <= radius_tolerance, "end",
-                    "is not on the circle: |end - centre| = " + std::to_string(re) + " m but |start - centre| = " +
-                        std::to_string(rs) + " m");
+                    "is not on the circle: |end - centre| = " + std::to_string(re) +
+                        " m but |start - centre| = " + std::to_string(rs) + " m");
     return u;
   }
 
   /// Angle from u to v counter-clockwise about n, in (0, 2π); refuses end == start.
   static Scalar ccw_angle(const Vector3<Scalar>& u, const Vector3<Scalar>& v, const Vector3<Scalar>& n) {
     const Vector3<Scalar> uxv = u.cross(v);
-    STACKPICK_CHECK(!(uxv.norm() <= detail::collinear_tolerance<Scalar>() * u.norm() * v.norm() && u.dot(v) > Scalar(0)),
-                    "end", "coincides with the start on the circle: a zero or full-turn arc is ambiguous");
+    STACKPICK_CHECK(
+        !(uxv.norm() <= detail::collinear_tolerance<Scalar>() * u.norm() * v.norm() && u.dot(v) > Scalar(0)),
+        "end", "coincides with the start on the circle: a zero or full-turn arc is ambiguous");
     Scalar a = std::atan2(n.dot(uxv), u.dot(v));
     if (a <= Scalar(0)) a += Scalar(2) * pi<Scalar>;
     return a;

@@ -38,7 +38,9 @@ class ConstantVelocityProfile {
   }
 
   /// The fastest profile for the normalised speed limit @p v_max (1/s).
-  static ConstantVelocityProfile fastest(Scalar v_max) { return ConstantVelocityProfile(minimum_duration(v_max)); }
+  static ConstantVelocityProfile fastest(Scalar v_max) {
+    return ConstantVelocityProfile(minimum_duration(v_max));
+  }
 
   /// A profile of the given @p duration (s) with speed ≤ @p v_max.
   /// @throws InvalidArgument ("duration") when it is shorter than 1/v_max.

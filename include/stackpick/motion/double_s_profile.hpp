@@ -72,7 +72,8 @@ class DoubleSProfile {
 
   /// The profile slowed uniformly to @p duration (s).
   /// @throws InvalidArgument ("duration") when it is shorter than minimum_duration().
-  DoubleSProfile(Scalar v_max, Scalar a_max, Scalar j_max, Scalar duration) : DoubleSProfile(v_max, a_max, j_max) {
+  DoubleSProfile(Scalar v_max, Scalar a_max, Scalar j_max, Scalar duration)
+      : DoubleSProfile(v_max, a_max, j_max) {
     detail::check_duration(duration, T0_);
     if (duration > T0_) {
       lambda_ = T0_ / duration;

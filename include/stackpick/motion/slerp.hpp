@@ -46,9 +46,9 @@ template <typename Scalar>
 Vector3<Scalar> slerp_rotation_vector(const Quaternion<Scalar>& q1, const Quaternion<Scalar>& q2) noexcept {
   const Quaternion<Scalar> d = q2 * q1.conjugate();
   const Vector3<Scalar> v = d.vec();
-  const Scalar sn = v.norm();     // sin θ
-  const Scalar w = d.w();         // cos θ ≥ 0
-  if (sn < Scalar(1e-8)) {        // 2θ/sin θ → 2/cos θ · (1 + sin²θ/(3cos²θ)); w ≈ 1
+  const Scalar sn = v.norm();  // sin θ
+  const Scalar w = d.w();      // cos θ ≥ 0
+  if (sn < Scalar(1e-8)) {     // 2θ/sin θ → 2/cos θ · (1 + sin²θ/(3cos²θ)); w ≈ 1
     return (Scalar(2) / w * (Scalar(1) + sn * sn / (Scalar(3) * w * w))) * v;
   }
   return (Scalar(2) * std::atan2(sn, w) / sn) * v;
@@ -138,7 +138,8 @@ class SlerpInterpolator {
     const Scalar sn = std::sqrt(std::max(Scalar(0), (Scalar(1) - c) * (Scalar(1) + c)));
     parallel_ = sn < detail::slerp_parallel_sin<Scalar>();
     // θ from the half-angle form, accurate for every angle (no acos/sqrt cancellation).
-    theta_ = Scalar(2) * std::atan2((q2_.coeffs() - q1_.coeffs()).norm(), (q2_.coeffs() + q1_.coeffs()).norm());
+    theta_ =
+        Scalar(2) * std::atan2((q2_.coeffs() - q1_.coeffs()).norm(), (q2_.coeffs() + q1_.coeffs()).norm());
     if (!parallel_) {
       // Gram–Schmidt twice: one pass leaves q1·q⊥ at ε/sin θ, which would show in the norm.
       Eigen::Matrix<Scalar, 4, 1> p = q2_.coeffs() - c * q1_.coeffs();
@@ -175,8 +176,8 @@ class SlerpInterpolator {
 
   /// Quaternions at t[j] for j < m in structure-of-arrays form, given c[j] = cos(t[j]·θ),
   /// s[j] = sin(t[j]·θ). The loop vectorises; the nlerp branch runs per sample.
-  void from_trig_block(const Scalar* t, const Scalar* c, const Scalar* s, std::size_t m, Scalar* qx, Scalar* qy,
-                       Scalar* qz, Scalar* qw) const noexcept {
+  void from_trig_block(const Scalar* t, const Scalar* c, const Scalar* s, std::size_t m, Scalar* qx,
+                       Scalar* qy, Scalar* qz, Scalar* qw) const noexcept {
     if (parallel_) {
       for (std::size_t j = 0; j < m; ++j) {
         const QuaternionType q = detail::nlerp_unit(q1_, q2_, t[j]);

@@ -69,7 +69,8 @@ struct ScalingLimits {
  *         ("path") when the path neither translates nor rotates.
  */
 template <typename Path>
-ScalingLimits<typename Path::Scalar> scaling_limits(const Path& path, const CartesianLimits<typename Path::Scalar>& limits,
+ScalingLimits<typename Path::Scalar> scaling_limits(const Path& path,
+                                                    const CartesianLimits<typename Path::Scalar>& limits,
                                                     bool need_jerk = false) {
   using Scalar = typename Path::Scalar;
   detail::check_positive(limits.linear_velocity, "limits.linear_velocity");
@@ -100,8 +101,8 @@ ScalingLimits<typename Path::Scalar> scaling_limits(const Path& path, const Cart
 
 /// Outcome of a fixed-period sampling call (real-time path: no exceptions).
 enum class SampleStatus {
-  Ok,                  ///< all samples written
-  InvalidPeriod,      ///< period not finite and > 0, or more than 1e8 samples
+  Ok,                ///< all samples written
+  InvalidPeriod,     ///< period not finite and > 0, or more than 1e8 samples
   CapacityTooSmall,  ///< the output holds fewer than the needed count; nothing written
 };
 
@@ -131,7 +132,8 @@ class TimedSegment {
   using Scalar = typename Path::Scalar;
   using PathType = Path;
   using ProfileType = Profile;
-  static_assert(std::is_same<Scalar, typename Profile::Scalar>::value, "path and profile must share the Scalar");
+  static_assert(std::is_same<Scalar, typename Profile::Scalar>::value,
+                "path and profile must share the Scalar");
 
   TimedSegment(Path path, Profile profile) : path_(std::move(path)), profile_(std::move(profile)) {}
 
@@ -202,32 +204,35 @@ class TimedSegment {
   template <typename F>
   SampleResult for_each_pose(Scalar period, std::size_t max_count, F&& f) const {
     Pose<Scalar> tmp;
-    return run(period, max_count, [&](std::size_t k, Scalar t, const ScalingSample<Scalar>& st, const Scalar* c,
-                                      const Scalar* sn) {
-      path_.write_pose(st.s, c, sn, tmp);
-      f(k, t, static_cast<const Pose<Scalar>&>(tmp));
-    });
+    return run(
+        period, max_count,
+        [&](std::size_t k, Scalar t, const ScalingSample<Scalar>& st, const Scalar* c, const Scalar* sn) {
+          path_.write_pose(st.s, c, sn, tmp);
+          f(k, t, static_cast<const Pose<Scalar>&>(tmp));
+        });
   }
 
   /// Writes full samples (pose, twist, acceleration) at a fixed period into @p out.
   SampleResult sample_all(Scalar period, CartesianSample<Scalar>* out, std::size_t capacity) const noexcept {
-    return run(period, capacity, [&](std::size_t k, Scalar t, const ScalingSample<Scalar>& st, const Scalar* c,
-                                     const Scalar* sn) {
-      path_.sample_from_trig(st, c, sn, out[k]);
-      out[k].time = t;
-    });
+    return run(
+        period, capacity,
+        [&](std::size_t k, Scalar t, const ScalingSample<Scalar>& st, const Scalar* c, const Scalar* sn) {
+          path_.sample_from_trig(st, c, sn, out[k]);
+          out[k].time = t;
+        });
   }
 
   /// Calls @p f(const CartesianSample&) for each sample at a fixed @p period.
   template <typename F>
   SampleResult for_each_sample(Scalar period, std::size_t max_count, F&& f) const {
     CartesianSample<Scalar> tmp;
-    return run(period, max_count, [&](std::size_t, Scalar t, const ScalingSample<Scalar>& st, const Scalar* c,
-                                      const Scalar* sn) {
-      path_.sample_from_trig(st, c, sn, tmp);
-      tmp.time = t;
-      f(static_cast<const CartesianSample<Scalar>&>(tmp));
-    });
+    return run(
+        period, max_count,
+        [&](std::size_t, Scalar t, const ScalingSample<Scalar>& st, const Scalar* c, const Scalar* sn) {
+          path_.sample_from_trig(st, c, sn, tmp);
+          tmp.time = t;
+          f(static_cast<const CartesianSample<Scalar>&>(tmp));
+        });
   }
 
  private:
@@ -238,8 +243,10 @@ class TimedSegment {
   SampleResult plan_sampling(Scalar period, std::size_t capacity) const noexcept {
     SampleResult res;
     res.count = sample_count(period);
-    if (res.count == 0) res.status = SampleStatus::InvalidPeriod;
-    else if (res.count > capacity) res.status = SampleStatus::CapacityTooSmall;
+    if (res.count == 0)
+      res.status = SampleStatus::InvalidPeriod;
+    else if (res.count > capacity)
+      res.status = SampleStatus::CapacityTooSmall;
     return res;
   }
 
@@ -284,8 +291,8 @@ class TimedSegment {
 
 /// The thesis's timing, s = t/T, for a given duration @p T (s). @throws InvalidArgument ("T").
 template <typename Path>
-TimedSegment<Path, ConstantVelocityProfile<typename Path::Scalar>> time_constant_velocity(const Path& path,
-                                                                                       typename Path::Scalar T) {
+TimedSegment<Path, ConstantVelocityProfile<typename Path::Scalar>> time_constant_velocity(
+    const Path& path, typename Path::Scalar T) {
   return {path, ConstantVelocityProfile<typename Path::Scalar>(T)};
 }
 

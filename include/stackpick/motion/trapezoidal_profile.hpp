@@ -63,7 +63,9 @@ class TrapezoidalProfile {
   }
 
   /// The shortest rest-to-rest duration (s) for the normalised limits.
-  static Scalar minimum_duration(Scalar v_max, Scalar a_max) { return TrapezoidalProfile(v_max, a_max).duration(); }
+  static Scalar minimum_duration(Scalar v_max, Scalar a_max) {
+    return TrapezoidalProfile(v_max, a_max).duration();
+  }
 
   Scalar duration() const noexcept { return T_; }
   /// Cruise (peak) speed ṡ (1/s).

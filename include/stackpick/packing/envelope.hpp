@@ -42,7 +42,8 @@ STACKPICK_DOUBLE_ALIAS(EnvelopeGeometry);
 template <typename Scalar>
 void validate(const EnvelopeGeometry<Scalar>& e) {
   STACKPICK_CHECK(std::isfinite(e.width) && e.width > Scalar(0), "envelope.width", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(e.height) && e.height > Scalar(0), "envelope.height", "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(e.height) && e.height > Scalar(0), "envelope.height",
+                  "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(e.thickness) && e.thickness > Scalar(0), "envelope.thickness",
                   "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(e.notch_offset) && e.notch_offset > Scalar(0), "envelope.notch_offset",

@@ -26,22 +26,22 @@ namespace stackpick {
 template <typename Scalar_>
 struct GripperSizingParams {
   using Scalar = Scalar_;
-  Scalar stack_mass = Scalar(2.0);    ///< kg, M: 200 envelopes of at most 10 g (section 3.1)
-  Scalar gravity = Scalar(9.81);      ///< m/s², g (section 3.1)
-  Scalar friction = Scalar(0.6);      ///< μ, jaw-envelope friction with silicone pads (sections 3.1, 3.2)
-  Scalar safety_factor = Scalar(2.0); ///< S, "simple pick and place operations" (section 3.1)
-  Scalar pressure = Scalar(350000);   ///< Pa, P: 3.5 bar operating pressure (section 3.1)
+  Scalar stack_mass = Scalar(2.0);     ///< kg, M: 200 envelopes of at most 10 g (section 3.1)
+  Scalar gravity = Scalar(9.81);       ///< m/s², g (section 3.1)
+  Scalar friction = Scalar(0.6);       ///< μ, jaw-envelope friction with silicone pads (sections 3.1, 3.2)
+  Scalar safety_factor = Scalar(2.0);  ///< S, "simple pick and place operations" (section 3.1)
+  Scalar pressure = Scalar(350000);    ///< Pa, P: 3.5 bar operating pressure (section 3.1)
 };
 
 /// Result of size_gripper(): the chain of forces and the bore it calls for.
 template <typename Scalar_>
 struct GripperSizing {
   using Scalar = Scalar_;
-  Scalar weight = Scalar(0);         ///< N, F = M·g (the thesis's F_po)
-  Scalar normal_force = Scalar(0);   ///< N, F_n = F/μ, the minimum normal force against slip
-  Scalar grip_force = Scalar(0);     ///< N, F_grip = S·F_n, what the cylinder must deliver
-  Scalar force_per_d2 = Scalar(0);   ///< N/m², P·π/4: F_act = force_per_d2 · D² (274889.357 in the thesis)
-  Scalar min_bore = Scalar(0);       ///< m, D = sqrt(4·F_grip / (π·P))
+  Scalar weight = Scalar(0);        ///< N, F = M·g (the thesis's F_po)
+  Scalar normal_force = Scalar(0);  ///< N, F_n = F/μ, the minimum normal force against slip
+  Scalar grip_force = Scalar(0);    ///< N, F_grip = S·F_n, what the cylinder must deliver
+  Scalar force_per_d2 = Scalar(0);  ///< N/m², P·π/4: F_act = force_per_d2 · D² (274889.357 in the thesis)
+  Scalar min_bore = Scalar(0);      ///< m, D = sqrt(4·F_grip / (π·P))
   std::optional<Scalar> standard_bore;  ///< m, the smallest standard bore ≥ min_bore; empty above 100 mm
 };
 
@@ -82,7 +82,8 @@ std::optional<Scalar> next_standard_bore(Scalar min_bore) {
  */
 template <typename Scalar>
 GripperSizing<Scalar> size_gripper(const GripperSizingParams<Scalar>& p = {}) {
-  STACKPICK_CHECK(std::isfinite(p.stack_mass) && p.stack_mass > Scalar(0), "stack_mass", "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(p.stack_mass) && p.stack_mass > Scalar(0), "stack_mass",
+                  "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(p.gravity) && p.gravity > Scalar(0), "gravity", "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(p.friction) && p.friction > Scalar(0), "friction", "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(p.safety_factor) && p.safety_factor >= Scalar(1), "safety_factor",

@@ -42,10 +42,10 @@ struct InclinedBox {
   /// on the same table (section 6.1, Figure 6.1) without coordinates; this default is
   /// ours, chosen so every place pose is well inside the UR10's 1.3 m reach.
   Vector3<Scalar> origin = Vector3<Scalar>(Scalar(-0.75), Scalar(0), Scalar(0.15));
-  Scalar length = Scalar(0.568);       ///< m, L1, stacking direction (section 6.1)
-  Scalar breadth = Scalar(0.254);      ///< m, L2, across the envelopes' width (section 6.1)
-  Scalar height = Scalar(0.35);        ///< m, L3, floor to rim (section 6.1)
-  Scalar inclination = Scalar(0.3785); ///< rad, θ about +y_W (section 6.1)
+  Scalar length = Scalar(0.568);        ///< m, L1, stacking direction (section 6.1)
+  Scalar breadth = Scalar(0.254);       ///< m, L2, across the envelopes' width (section 6.1)
+  Scalar height = Scalar(0.35);         ///< m, L3, floor to rim (section 6.1)
+  Scalar inclination = Scalar(0.3785);  ///< rad, θ about +y_W (section 6.1)
   /// Packed thickness / thickness on the belt. The thesis's box holds 1000 envelopes
   /// (5 stacks of 200, section 6.3.1) in L1 = 0.568 m, i.e. 0.568 mm per envelope,
   /// while they stand 0.775 mm apart on the belt: leaning on the incline presses them
@@ -69,8 +69,9 @@ void validate(const InclinedBox<Scalar>& b) {
   STACKPICK_CHECK(std::isfinite(b.height) && b.height > Scalar(0), "box.height", "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(b.inclination) && std::abs(b.inclination) < pi<Scalar> / Scalar(2),
                   "box.inclination", "must be finite with |theta| < pi/2");
-  STACKPICK_CHECK(std::isfinite(b.packing_ratio) && b.packing_ratio > Scalar(0) && b.packing_ratio <= Scalar(1),
-                  "box.packing_ratio", "must be in (0, 1]");
+  STACKPICK_CHECK(
+      std::isfinite(b.packing_ratio) && b.packing_ratio > Scalar(0) && b.packing_ratio <= Scalar(1),
+      "box.packing_ratio", "must be in (0, 1]");
   STACKPICK_CHECK(std::isfinite(b.fit_tolerance) && b.fit_tolerance >= Scalar(0), "box.fit_tolerance",
                   "must be finite and >= 0");
 }
@@ -80,9 +81,7 @@ template <typename Scalar>
 Matrix3<Scalar> box_rotation(const InclinedBox<Scalar>& b) {
   const Scalar c = std::cos(b.inclination), s = std::sin(b.inclination);
   Matrix3<Scalar> R;
-  R << c, Scalar(0), s,
-       Scalar(0), Scalar(1), Scalar(0),
-       -s, Scalar(0), c;
+  R << c, Scalar(0), s, Scalar(0), Scalar(1), Scalar(0), -s, Scalar(0), c;
   return R;
 }
 
@@ -130,9 +129,8 @@ Vector3<Scalar> box_point(const InclinedBox<Scalar>& b, Scalar a, Scalar d) {
 template <typename Scalar>
 Matrix3<Scalar> place_rotation(const InclinedBox<Scalar>& b) {
   Matrix3<Scalar> B_R_tool;
-  B_R_tool << Scalar(0), Scalar(-1), Scalar(0),
-              Scalar(-1), Scalar(0), Scalar(0),
-              Scalar(0), Scalar(0), Scalar(-1);
+  B_R_tool << Scalar(0), Scalar(-1), Scalar(0), Scalar(-1), Scalar(0), Scalar(0), Scalar(0), Scalar(0),
+      Scalar(-1);
   return box_rotation(b) * B_R_tool;
 }
 
@@ -159,8 +157,8 @@ struct PlacePoses {
   using Scalar = Scalar_;
   Pose<Scalar> pre_place = Pose<Scalar>::Identity();  ///< above the box, inclined like it
   Pose<Scalar> place = Pose<Scalar>::Identity();      ///< stack standing on the floor, fixed jaw at a
-  Scalar a = Scalar(0);             ///< m, Figure 5.3's a (the filled length)
-  Scalar depth_place = Scalar(0);   ///< m, Figure 5.3's b for the place pose
+  Scalar a = Scalar(0);                               ///< m, Figure 5.3's a (the filled length)
+  Scalar depth_place = Scalar(0);                     ///< m, Figure 5.3's b for the place pose
   Scalar depth_pre_place = Scalar(0);  ///< m, Figure 5.3's b for the pre-place pose (negative: above the rim)
 };
 
@@ -246,19 +244,24 @@ class BoxFill {
   void add(Scalar stack_thickness) {
     STACKPICK_CHECK(std::isfinite(stack_thickness) && stack_thickness > Scalar(0), "stack_thickness",
                     "must be finite and > 0");
-    STACKPICK_CHECK(fits(stack_thickness), "stack_thickness",
-                    "the stack is longer than the room left in the box (" + std::to_string(room_left()) + " m)");
+    STACKPICK_CHECK(
+        fits(stack_thickness), "stack_thickness",
+        "the stack is longer than the room left in the box (" + std::to_string(room_left()) + " m)");
     filled_ = std::min(box_.length, filled_ + packed_length(stack_thickness));
     ++stacks_;
   }
 
   /// Place poses for the next stack (at a = filled_length()). @throws as place_poses().
-  PlacePoses<Scalar> next_place(const EnvelopeGeometry<Scalar>& env = {}, const PlaceParams<Scalar>& p = {}) const {
+  PlacePoses<Scalar> next_place(const EnvelopeGeometry<Scalar>& env = {},
+                                const PlaceParams<Scalar>& p = {}) const {
     return place_poses(box_, filled_, env, p);
   }
 
   /// An empty box (a new box was put in place).
-  void reset() noexcept { filled_ = Scalar(0); stacks_ = 0; }
+  void reset() noexcept {
+    filled_ = Scalar(0);
+    stacks_ = 0;
+  }
 
  private:
   InclinedBox<Scalar> box_;

@@ -139,13 +139,13 @@ inline const char* to_string(CycleEvent e) noexcept {
 template <typename Scalar_>
 struct CycleCommand {
   using Scalar = Scalar_;
-  std::uint32_t id = 0;                 ///< changes with every new command (0: none issued yet)
-  CommandType type = CommandType::None; ///< what to do
-  Scalar issued_at = Scalar(0);         ///< s, time of the step() that issued it
-  LinearMove<Scalar> move;              ///< MoveLinear: start, end, duration
-  TwistSegment<Scalar> servo;           ///< ServoTwist: frame, twist in it, duration (base_twist() for the servo)
+  std::uint32_t id = 0;                  ///< changes with every new command (0: none issued yet)
+  CommandType type = CommandType::None;  ///< what to do
+  Scalar issued_at = Scalar(0);          ///< s, time of the step() that issued it
+  LinearMove<Scalar> move;               ///< MoveLinear: start, end, duration
+  TwistSegment<Scalar> servo;  ///< ServoTwist: frame, twist in it, duration (base_twist() for the servo)
   GripperAction gripper = GripperAction::None;  ///< applied as the command starts
-  Scalar wait_until = Scalar(0);        ///< s, Wait: hold until then
+  Scalar wait_until = Scalar(0);                ///< s, Wait: hold until then
 };
 
 /// The perception side of an input (any source). Empty fields mean "not available".
@@ -162,26 +162,26 @@ template <typename Scalar_>
 struct RobotState {
   using Scalar = Scalar_;
   Pose<Scalar> tool = Pose<Scalar>::Identity();  ///< world_T_tool now (TCP, see intercept.hpp)
-  std::uint32_t completed_command = 0;  ///< id of the last command finished
-  std::uint32_t failed_command = 0;     ///< id of a command during which the pick failed (0: none)
+  std::uint32_t completed_command = 0;           ///< id of the last command finished
+  std::uint32_t failed_command = 0;              ///< id of a command during which the pick failed (0: none)
 };
 
 /// Everything step() needs.
 template <typename Scalar_>
 struct CycleInput {
   using Scalar = Scalar_;
-  Scalar time = Scalar(0);              ///< s, the integrator's clock
-  PerceptionInput<Scalar> perception;   ///< latest perception result
-  RobotState<Scalar> robot;             ///< latest robot state
+  Scalar time = Scalar(0);             ///< s, the integrator's clock
+  PerceptionInput<Scalar> perception;  ///< latest perception result
+  RobotState<Scalar> robot;            ///< latest robot state
 };
 
 /// step()'s answer.
 template <typename Scalar_>
 struct CycleOutput {
   using Scalar = Scalar_;
-  CycleCommand<Scalar> command;               ///< the active command (new when its id changed)
-  CycleState state = CycleState::Idle;        ///< state after this step
-  CycleEvent event = CycleEvent::None;        ///< what happened in this step
+  CycleCommand<Scalar> command;                     ///< the active command (new when its id changed)
+  CycleState state = CycleState::Idle;              ///< state after this step
+  CycleEvent event = CycleEvent::None;              ///< what happened in this step
   InterceptStatus intercept = InterceptStatus::Ok;  ///< the last intercept planning result
 };
 
@@ -198,17 +198,17 @@ struct CycleParams {
   /// P_start (steps 1, 17): world_T_tool clear of the camera's view. Ours: 0.45 m out,
   /// 0.5 m up, jaws down, off the belt on the robot side.
   Pose<Scalar> start_pose = default_start_pose();
-  InterceptParams<Scalar> intercept;  ///< steps 5–7
-  ServoPhaseParams<Scalar> servo;     ///< steps 8–13
-  ZigzagParams<Scalar> zigzag;        ///< step 16
-  PlaceParams<Scalar> place;          ///< steps 14–15
-  EnvelopeGeometry<Scalar> envelope;  ///< the envelopes
-  InclinedBox<Scalar> box;            ///< the box
-  Scalar lift_height = Scalar(0.20);  ///< m, vertical retract after the grasp (step 13). Ours.
-  Scalar move_speed = Scalar(0.25);   ///< m/s, average speed of the transfer moves. Ours.
-  Scalar place_speed = Scalar(0.05);  ///< m/s, speed of the move into the box (step 15). Ours.
-  Scalar min_move_time = Scalar(0.5); ///< s, shortest linear move (reorientation). Ours.
-  int max_consecutive_failures = 3;   ///< failed picks in a row before Fault. Ours.
+  InterceptParams<Scalar> intercept;   ///< steps 5–7
+  ServoPhaseParams<Scalar> servo;      ///< steps 8–13
+  ZigzagParams<Scalar> zigzag;         ///< step 16
+  PlaceParams<Scalar> place;           ///< steps 14–15
+  EnvelopeGeometry<Scalar> envelope;   ///< the envelopes
+  InclinedBox<Scalar> box;             ///< the box
+  Scalar lift_height = Scalar(0.20);   ///< m, vertical retract after the grasp (step 13). Ours.
+  Scalar move_speed = Scalar(0.25);    ///< m/s, average speed of the transfer moves. Ours.
+  Scalar place_speed = Scalar(0.05);   ///< m/s, speed of the move into the box (step 15). Ours.
+  Scalar min_move_time = Scalar(0.5);  ///< s, shortest linear move (reorientation). Ours.
+  int max_consecutive_failures = 3;    ///< failed picks in a row before Fault. Ours.
 
   /// The default P_start: (0.45, 0, 0.5) m, tool z down, tool y along +y_W.
   static Pose<Scalar> default_start_pose() {
@@ -283,9 +283,7 @@ class PickCycle {
     }
 
     switch (state_) {
-      case CycleState::Idle:
-        move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
-        break;
+      case CycleState::Idle: move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart); break;
       case CycleState::MovingToStart:
         if (done) {
           if (fill_.full()) {
@@ -298,9 +296,7 @@ class PickCycle {
           }
         }
         break;
-      case CycleState::WaitingForStack:
-        out.event = try_plan(in);
-        break;
+      case CycleState::WaitingForStack: out.event = try_plan(in); break;
       case CycleState::MovingToHover:
         if (done) {
           if (in.time > plan_.down_start) {
@@ -385,22 +381,21 @@ class PickCycle {
         if (done) move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
         break;
       case CycleState::Finished:
-      case CycleState::Fault:
-        break;
+      case CycleState::Fault: break;
     }
     return finish(out);
   }
 
   CycleState state() const noexcept { return state_; }                     ///< current state
-  const CycleCommand<Scalar>& command() const noexcept { return cmd_; }   ///< active command
-  Scalar filled_length() const noexcept { return fill_.filled_length(); } ///< m, packed length used
-  int stacks_placed() const noexcept { return fill_.stacks(); }           ///< stacks released in the box
-  int failures() const noexcept { return failures_; }                     ///< failed picks so far
-  const BoxFill<Scalar>& box_fill() const noexcept { return fill_; }      ///< the bookkeeping
+  const CycleCommand<Scalar>& command() const noexcept { return cmd_; }    ///< active command
+  Scalar filled_length() const noexcept { return fill_.filled_length(); }  ///< m, packed length used
+  int stacks_placed() const noexcept { return fill_.stacks(); }            ///< stacks released in the box
+  int failures() const noexcept { return failures_; }                      ///< failed picks so far
+  const BoxFill<Scalar>& box_fill() const noexcept { return fill_; }       ///< the bookkeeping
   const InterceptPlan<Scalar>& intercept_plan() const noexcept { return plan_; }  ///< last intercept plan
-  const ServoPlan<Scalar>& servo_plan() const noexcept { return servo_; }         ///< servo plan of the current pick
-  const PlacePoses<Scalar>& place() const noexcept { return place_; }             ///< place poses of the current stack
-  const CycleParams<Scalar>& params() const noexcept { return p_; }               ///< the parameters
+  const ServoPlan<Scalar>& servo_plan() const noexcept { return servo_; }  ///< servo plan of the current pick
+  const PlacePoses<Scalar>& place() const noexcept { return place_; }  ///< place poses of the current stack
+  const CycleParams<Scalar>& params() const noexcept { return p_; }    ///< the parameters
 
  private:
   static bool in_pick(CycleState s) noexcept {
@@ -428,7 +423,8 @@ class PickCycle {
     return std::max(p_.min_move_time, (b.translation() - a.translation()).norm() / speed);
   }
 
-  void move_to(const CycleInput<Scalar>& in, const Pose<Scalar>& goal, Scalar speed, CycleState next) noexcept {
+  void move_to(const CycleInput<Scalar>& in, const Pose<Scalar>& goal, Scalar speed,
+               CycleState next) noexcept {
     state_ = next;
     LinearMove<Scalar>& m = issue(in.time, CommandType::MoveLinear).move;
     m.start = in.robot.tool;
@@ -461,8 +457,8 @@ class PickCycle {
     plan_ = plan_intercept(*per.notch, *per.conveyor, in.time, in.robot.tool, p_.intercept, p_.envelope);
     last_status_ = plan_.status;
     if (plan_.status != InterceptStatus::Ok) return CycleEvent::InterceptRefused;
-    servo_ = plan_servo_phases(plan_.down_move.end, plan_.belt_speed, plan_.slice_sign, plan_.standoff, p_.servo,
-                               p_.envelope);
+    servo_ = plan_servo_phases(plan_.down_move.end, plan_.belt_speed, plan_.slice_sign, plan_.standoff,
+                               p_.servo, p_.envelope);
     Vector3<Scalar> lifted = servo_.end_tool.translation();
     lifted.z() += p_.lift_height;
     if (!p_.intercept.reach.contains(servo_.end_tool.translation()) || !p_.intercept.reach.contains(lifted)) {

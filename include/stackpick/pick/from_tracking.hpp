@@ -13,7 +13,6 @@
 
 namespace stackpick {
 
-
 /**
  * @brief The velocity as the pick planner takes it (pick/types.hpp, plan_intercept()).
  * @note pick's velocity_std is isotropic; we give the largest per-axis σ of the in-plane
@@ -40,6 +39,5 @@ NotchObservation<Scalar> to_notch_observation(const NotchPrediction<Scalar>& p) 
   out.position_std = p.sigma.maxCoeff();
   return out;
 }
-
 
 }  // namespace stackpick

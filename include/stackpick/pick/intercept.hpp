@@ -44,8 +44,8 @@ template <typename Scalar_>
 struct ReachModel {
   using Scalar = Scalar_;
   Vector3<Scalar> shoulder = Vector3<Scalar>(Scalar(0), Scalar(0), Scalar(0.1273));  ///< m, in W (UR10 d1)
-  Scalar max_radius = Scalar(1.3);  ///< m, UR10 reach
-  Scalar min_radius = Scalar(0.2);  ///< m, ours
+  Scalar max_radius = Scalar(1.3);                                                   ///< m, UR10 reach
+  Scalar min_radius = Scalar(0.2);                                                   ///< m, ours
 
   /// True when @p p (m, W) lies in the shell [min_radius, max_radius] around the shoulder.
   template <typename Derived>
@@ -127,12 +127,14 @@ void validate(const InterceptParams<Scalar>& p) {
   STACKPICK_CHECK(positive(p.hover_speed), "intercept.hover_speed", "must be finite and > 0");
   STACKPICK_CHECK(non_negative(p.min_move_time), "intercept.min_move_time", "must be finite and >= 0");
   STACKPICK_CHECK(positive(p.down_speed), "intercept.down_speed", "must be finite and > 0");
-  STACKPICK_CHECK(non_negative(p.down_time), "intercept.down_time", "must be finite and >= 0 (0: use down_speed)");
+  STACKPICK_CHECK(non_negative(p.down_time), "intercept.down_time",
+                  "must be finite and >= 0 (0: use down_speed)");
   STACKPICK_CHECK(non_negative(p.behind_clearance), "intercept.behind_clearance", "must be finite and >= 0");
   STACKPICK_CHECK(non_negative(p.touchdown_depth), "intercept.touchdown_depth", "must be finite and >= 0");
   STACKPICK_CHECK(positive(p.max_position_std), "intercept.max_position_std", "must be finite and > 0");
   STACKPICK_CHECK(non_negative(p.min_belt_speed), "intercept.min_belt_speed", "must be finite and >= 0");
-  STACKPICK_CHECK(detail::all_finite(p.protrusion_direction) && std::abs(p.protrusion_direction.z()) < Scalar(1e-6) &&
+  STACKPICK_CHECK(detail::all_finite(p.protrusion_direction) &&
+                      std::abs(p.protrusion_direction.z()) < Scalar(1e-6) &&
                       p.protrusion_direction.norm() > Scalar(1e-6),
                   "intercept.protrusion_direction", "must be a finite, non-zero horizontal vector");
   STACKPICK_CHECK(detail::all_finite(p.reach.shoulder), "intercept.reach.shoulder", "must be finite");
@@ -146,19 +148,19 @@ template <typename Scalar_>
 struct InterceptPlan {
   using Scalar = Scalar_;
   InterceptStatus status = InterceptStatus::InvalidInput;  ///< Ok, or why it was refused
-  Scalar now = Scalar(0);            ///< s, planning time (the hover move starts now)
-  Scalar t1 = Scalar(0);             ///< s, touchdown time, now + t_d (step 5)
-  Scalar hover_arrival = Scalar(0);  ///< s, now + t_hover
-  Scalar down_start = Scalar(0);     ///< s, t1 − t_down: when the down move must start
-  Scalar wait = Scalar(0);           ///< s, t1 − now − t_hover − t_down (step 7, after the hover move)
-  Vector3<Scalar> notch_at_t1 = Vector3<Scalar>::Zero();  ///< m, W: predicted notch position at t1
-  Scalar predicted_std = Scalar(0);  ///< m, 1-σ of that prediction
+  Scalar now = Scalar(0);                                  ///< s, planning time (the hover move starts now)
+  Scalar t1 = Scalar(0);                                   ///< s, touchdown time, now + t_d (step 5)
+  Scalar hover_arrival = Scalar(0);                        ///< s, now + t_hover
+  Scalar down_start = Scalar(0);  ///< s, t1 − t_down: when the down move must start
+  Scalar wait = Scalar(0);        ///< s, t1 − now − t_hover − t_down (step 7, after the hover move)
+  Vector3<Scalar> notch_at_t1 = Vector3<Scalar>::Zero();    ///< m, W: predicted notch position at t1
+  Scalar predicted_std = Scalar(0);                         ///< m, 1-σ of that prediction
   Matrix3<Scalar> world_R_A = Matrix3<Scalar>::Identity();  ///< frame A (step 8)
-  Scalar slice_sign = Scalar(1);     ///< the slice goes along slice_sign · A_x
-  Scalar standoff = Scalar(0);       ///< m, gripping face behind the notch position at touchdown
-  Scalar belt_speed = Scalar(0);     ///< m/s, the belt's speed along A_y
-  LinearMove<Scalar> hover_move;     ///< current pose → hover pose (step 6)
-  LinearMove<Scalar> down_move;      ///< hover pose → touchdown, duration t_down (step 7)
+  Scalar slice_sign = Scalar(1);                            ///< the slice goes along slice_sign · A_x
+  Scalar standoff = Scalar(0);    ///< m, gripping face behind the notch position at touchdown
+  Scalar belt_speed = Scalar(0);  ///< m/s, the belt's speed along A_y
+  LinearMove<Scalar> hover_move;  ///< current pose → hover pose (step 6)
+  LinearMove<Scalar> down_move;   ///< hover pose → touchdown, duration t_down (step 7)
 };
 
 STACKPICK_DOUBLE_ALIAS(ReachModel);
@@ -182,16 +184,18 @@ STACKPICK_DOUBLE_ALIAS(InterceptPlan);
  * @throws InvalidArgument for invalid @p p or @p env (configuration errors).
  */
 template <typename Scalar>
-InterceptPlan<Scalar> plan_intercept(const NotchObservation<Scalar>& notch, const ConveyorEstimate<Scalar>& conveyor,
-                                     Scalar now, const Pose<Scalar>& current_tool,
-                                     const InterceptParams<Scalar>& p = {}, const EnvelopeGeometry<Scalar>& env = {}) {
+InterceptPlan<Scalar> plan_intercept(const NotchObservation<Scalar>& notch,
+                                     const ConveyorEstimate<Scalar>& conveyor, Scalar now,
+                                     const Pose<Scalar>& current_tool, const InterceptParams<Scalar>& p = {},
+                                     const EnvelopeGeometry<Scalar>& env = {}) {
   validate(p);
   validate(env);
   InterceptPlan<Scalar> r;
   r.now = now;
-  if (!detail::all_finite(notch.position) || !std::isfinite(notch.time) || !std::isfinite(notch.position_std) ||
-      notch.position_std < Scalar(0) || !detail::all_finite(conveyor.velocity) ||
-      !std::isfinite(conveyor.velocity_std) || conveyor.velocity_std < Scalar(0) || !std::isfinite(now) ||
+  if (!detail::all_finite(notch.position) || !std::isfinite(notch.time) ||
+      !std::isfinite(notch.position_std) || notch.position_std < Scalar(0) ||
+      !detail::all_finite(conveyor.velocity) || !std::isfinite(conveyor.velocity_std) ||
+      conveyor.velocity_std < Scalar(0) || !std::isfinite(now) ||
       !detail::all_finite(current_tool.matrix())) {
     r.status = InterceptStatus::InvalidInput;
     return r;
@@ -207,7 +211,8 @@ InterceptPlan<Scalar> plan_intercept(const NotchObservation<Scalar>& notch, cons
   r.t1 = now + p.lead_time;
   const Scalar dt = r.t1 - notch.time;
   r.notch_at_t1 = notch.position + conveyor.velocity * dt;
-  r.predicted_std = std::sqrt(detail::square(notch.position_std) + detail::square(conveyor.velocity_std * dt));
+  r.predicted_std =
+      std::sqrt(detail::square(notch.position_std) + detail::square(conveyor.velocity_std * dt));
 
   const Vector3<Scalar> up(Scalar(0), Scalar(0), Scalar(1));
   r.standoff = env.thickness / Scalar(2) + p.behind_clearance;

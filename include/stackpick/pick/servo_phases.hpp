@@ -100,13 +100,15 @@ struct ServoPlan {
   /// Indexed by ServoPhase; each frame A pose has its origin at the (predicted) TCP at the
   /// start of the phase and frame A's axes.
   std::array<TwistSegment<Scalar>, 5> phases;
-  std::array<Scalar, 5> start_times{};      ///< s, relative to the start of the probe
+  std::array<Scalar, 5> start_times{};               ///< s, relative to the start of the probe
   Pose<Scalar> end_tool = Pose<Scalar>::Identity();  ///< predicted world_T_tool after the grasp
-  Scalar total_duration = Scalar(0);        ///< s, sum of the phase durations
-  Scalar slice_distance = Scalar(0);        ///< m, d_x1 = width/2 − l_notch
+  Scalar total_duration = Scalar(0);                 ///< s, sum of the phase durations
+  Scalar slice_distance = Scalar(0);                 ///< m, d_x1 = width/2 − l_notch
 
   /// The segment of phase @p ph.
-  const TwistSegment<Scalar>& operator[](ServoPhase ph) const noexcept { return phases[static_cast<int>(ph)]; }
+  const TwistSegment<Scalar>& operator[](ServoPhase ph) const noexcept {
+    return phases[static_cast<int>(ph)];
+  }
 };
 
 STACKPICK_DOUBLE_ALIAS(ServoPlan);
@@ -132,7 +134,8 @@ ServoPlan<Scalar> plan_servo_phases(const Pose<Scalar>& touchdown, Scalar belt_s
   validate(p);
   validate(env);
   STACKPICK_CHECK(detail::all_finite(touchdown.matrix()), "touchdown", "must be finite");
-  STACKPICK_CHECK(std::isfinite(belt_speed) && belt_speed > Scalar(0), "belt_speed", "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(belt_speed) && belt_speed > Scalar(0), "belt_speed",
+                  "must be finite and > 0");
   STACKPICK_CHECK(slice_sign == Scalar(1) || slice_sign == Scalar(-1), "slice_sign", "must be +1 or -1");
   STACKPICK_CHECK(std::isfinite(standoff) && standoff >= Scalar(0), "standoff", "must be finite and >= 0");
 

@@ -11,4 +11,3 @@
 
 #include "stackpick/planning/transfer.hpp"
 #include "stackpick/planning/blended_transfer.hpp"
-

@@ -43,7 +43,7 @@ template <typename Scalar_>
 struct ConveyorEstimate {
   using Scalar = Scalar_;
   Vector3<Scalar> velocity = Vector3<Scalar>::Zero();  ///< m/s, in W (cell: +y_W)
-  Scalar velocity_std = Scalar(0);  ///< m/s, 1-σ of each component (isotropic)
+  Scalar velocity_std = Scalar(0);                     ///< m/s, 1-σ of each component (isotropic)
 };
 
 /**
@@ -105,7 +105,8 @@ STACKPICK_DOUBLE_ALIAS(TwistSegment);
  */
 template <typename Derived>
 std::optional<Matrix3<typename Derived::Scalar>> frame_a_rotation(
-    const Eigen::MatrixBase<Derived>& belt_velocity, typename Derived::Scalar min_speed = typename Derived::Scalar(1e-6)) {
+    const Eigen::MatrixBase<Derived>& belt_velocity,
+    typename Derived::Scalar min_speed = typename Derived::Scalar(1e-6)) {
   using Scalar = typename Derived::Scalar;
   if (!detail::all_finite(belt_velocity)) return std::nullopt;
   const Vector3<Scalar> h(belt_velocity.x(), belt_velocity.y(), Scalar(0));
@@ -125,7 +126,8 @@ std::optional<Matrix3<typename Derived::Scalar>> frame_a_rotation(
  * @param[in] protrusion_direction_world horizontal direction the notch sticks out to
  */
 template <typename Scalar, typename Derived>
-Scalar slice_sign(const Matrix3<Scalar>& world_R_A, const Eigen::MatrixBase<Derived>& protrusion_direction_world) {
+Scalar slice_sign(const Matrix3<Scalar>& world_R_A,
+                  const Eigen::MatrixBase<Derived>& protrusion_direction_world) {
   return world_R_A.col(0).dot(protrusion_direction_world) > Scalar(0) ? Scalar(-1) : Scalar(1);
 }
 

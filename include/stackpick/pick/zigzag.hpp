@@ -53,8 +53,8 @@ inline constexpr std::array<RetractTrial, 8> thesis_table_6_3 = {{
 template <typename Scalar_>
 struct ZigzagParams {
   using Scalar = Scalar_;
-  Scalar x_speed = Scalar(0.05);   ///< m/s, |v_x| (Table 6.3's best)
-  Scalar z_speed = Scalar(0.01);   ///< m/s, v_z out of the box (Table 6.3's best)
+  Scalar x_speed = Scalar(0.05);  ///< m/s, |v_x| (Table 6.3's best)
+  Scalar z_speed = Scalar(0.01);  ///< m/s, v_z out of the box (Table 6.3's best)
   /// m, half the peak-to-peak X travel. Ours (the thesis shows the pattern, Figure 5.8,
   /// without numbers): 5 mm, a period of 0.4 s at 0.05 m/s.
   Scalar amplitude = Scalar(0.005);
@@ -87,11 +87,15 @@ void validate(const ZigzagParams<Scalar>& p) {
 
 /// s, T = 4·A / X_speed.
 template <typename Scalar>
-Scalar zigzag_period(const ZigzagParams<Scalar>& p) noexcept { return Scalar(4) * p.amplitude / p.x_speed; }
+Scalar zigzag_period(const ZigzagParams<Scalar>& p) noexcept {
+  return Scalar(4) * p.amplitude / p.x_speed;
+}
 
 /// s, the retract's duration, distance / Z_speed.
 template <typename Scalar>
-Scalar zigzag_duration(const ZigzagParams<Scalar>& p) noexcept { return p.distance / p.z_speed; }
+Scalar zigzag_duration(const ZigzagParams<Scalar>& p) noexcept {
+  return p.distance / p.z_speed;
+}
 
 /**
  * @brief The retract twist in frame R at time @p t (s) since the release.
@@ -166,7 +170,8 @@ TwistSegment<Scalar> zigzag_leg(const ZigzagParams<Scalar>& p, int k, const Pose
  * @throws InvalidArgument for invalid @p p.
  */
 template <typename Scalar>
-std::vector<TwistSegment<Scalar>> zigzag_schedule(const ZigzagParams<Scalar>& p, const Pose<Scalar>& base_T_R) {
+std::vector<TwistSegment<Scalar>> zigzag_schedule(const ZigzagParams<Scalar>& p,
+                                                  const Pose<Scalar>& base_T_R) {
   validate(p);
   const int n = zigzag_leg_count(p);
   std::vector<TwistSegment<Scalar>> legs;
@@ -194,7 +199,8 @@ std::vector<TwistSegment<Scalar>> zigzag_schedule(const ZigzagParams<Scalar>& p,
  */
 template <typename Scalar>
 Scalar zigzag_clear_distance(Scalar grasp_depth, Scalar margin = Scalar(0.005)) {
-  STACKPICK_CHECK(std::isfinite(grasp_depth) && grasp_depth > Scalar(0), "grasp_depth", "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(grasp_depth) && grasp_depth > Scalar(0), "grasp_depth",
+                  "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(margin) && margin >= Scalar(0), "margin", "must be finite and >= 0");
   return grasp_depth + margin;
 }

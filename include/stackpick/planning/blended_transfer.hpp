@@ -22,10 +22,11 @@ template <typename Scalar_>
 struct TransferStep {
   using Scalar = Scalar_;
   Pose<Scalar> goal = Pose<Scalar>::Identity();         ///< base_T_tool at the end (rigid)
-  Scalar duration = Scalar(0);                           ///< s, Duration timing (ignored by JointLimits)
-  TransferTiming timing = TransferTiming::JointLimits;   ///< Duration or JointLimits
-  bool joint_space_first = false;     ///< a movej (TransferParams::joint_space_first)
-  bool allow_joint_fallback = true;   ///< false: the move must stay a line (TransferParams::allow_joint_fallback)
+  Scalar duration = Scalar(0);                          ///< s, Duration timing (ignored by JointLimits)
+  TransferTiming timing = TransferTiming::JointLimits;  ///< Duration or JointLimits
+  bool joint_space_first = false;                       ///< a movej (TransferParams::joint_space_first)
+  bool allow_joint_fallback =
+      true;  ///< false: the move must stay a line (TransferParams::allow_joint_fallback)
   /// m, blend into the next move inside this sphere around the goal (0: stop at the goal,
   /// ignored for the last step). Choose it so that the sphere is clear of obstacles: the
   /// blended path leaves both moves' paths only inside it. The sphere bounds the tool
@@ -41,23 +42,28 @@ template <typename Scalar_>
 struct BlendedTransferPlan {
   using Scalar = Scalar_;
   using JointVector = Eigen::Matrix<Scalar, 6, 1>;  ///< joint angles (rad)
-  TransferStatus status = TransferStatus::InvalidInput;  ///< Ok: time/q hold the trajectory; else the failed step's status
-  int failed_step = -1;                      ///< index of the step that could not be planned (-1: none)
-  std::vector<TransferPlan<Scalar>> steps;   ///< each step planned alone (rest to rest), for its kind, reason and ratios
-  std::vector<Scalar> time;                  ///< s, every sample_period from sample_period; the start is not stored
-  std::vector<JointVector> q;                ///< rad, the joints at time[k]; q.back() is an exact IK solution of the last goal
+  TransferStatus status =
+      TransferStatus::InvalidInput;  ///< Ok: time/q hold the trajectory; else the failed step's status
+  int failed_step = -1;              ///< index of the step that could not be planned (-1: none)
+  std::vector<TransferPlan<Scalar>>
+      steps;                 ///< each step planned alone (rest to rest), for its kind, reason and ratios
+  std::vector<Scalar> time;  ///< s, every sample_period from sample_period; the start is not stored
+  std::vector<JointVector>
+      q;  ///< rad, the joints at time[k]; q.back() is an exact IK solution of the last goal
   /// s, per step: when it hands over to the next (the middle of the overlap), the last entry
   /// the duration (a stopped step: its own end).
   std::vector<Scalar> step_end;
-  std::vector<Scalar> overlap;               ///< s, per waypoint: the time gained there (0: stopped)
+  std::vector<Scalar> overlap;  ///< s, per waypoint: the time gained there (0: stopped)
   /// s, per waypoint: the overlap the blend sphere allows (both moves' time inside it);
   /// overlap is shorter where a joint limit or the sphere binds first
   std::vector<Scalar> allowed_overlap;
-  Scalar duration = Scalar(0);               ///< s
-  Scalar stopped_duration = Scalar(0);       ///< s, the same steps stopping at every waypoint
-  Scalar max_speed_ratio = Scalar(0);        ///< largest |q̇_i| / max_velocity_i over the samples (≤ 1 + rounding)
-  Scalar max_acceleration_ratio = Scalar(0); ///< largest |q̈_i| / joint_acceleration, from rest to rest (≤ 1 + rounding)
-  Scalar max_blend_distance = Scalar(0);     ///< m, farthest a blended sample's tool came from its waypoint (≤ its blend_radius)
+  Scalar duration = Scalar(0);          ///< s
+  Scalar stopped_duration = Scalar(0);  ///< s, the same steps stopping at every waypoint
+  Scalar max_speed_ratio = Scalar(0);  ///< largest |q̇_i| / max_velocity_i over the samples (≤ 1 + rounding)
+  Scalar max_acceleration_ratio =
+      Scalar(0);  ///< largest |q̈_i| / joint_acceleration, from rest to rest (≤ 1 + rounding)
+  Scalar max_blend_distance =
+      Scalar(0);  ///< m, farthest a blended sample's tool came from its waypoint (≤ its blend_radius)
 
   bool ok() const noexcept { return status == TransferStatus::Ok; }  ///< a plan exists
 };
@@ -155,7 +161,8 @@ BlendedTransferPlan<Scalar> plan_blended_transfer(const UrInverseKinematics<Scal
   BlendParams<Scalar> bp;
   bp.sample_period = p.sample_period;
   bp.joint_acceleration = p.joint_acceleration;
-  const BlendedMove<Scalar, 6> b = blend_moves(moves, max_overlap, ik.chain().limits().max_velocity, bp, inside);
+  const BlendedMove<Scalar, 6> b =
+      blend_moves(moves, max_overlap, ik.chain().limits().max_velocity, bp, inside);
   if (!b.ok()) return out;  // cannot happen for plans of plan_transfer(); kept for safety
   Scalar farthest = Scalar(0);
   for (std::size_t k = 0; k + 1 < steps.size(); ++k) {

@@ -22,14 +22,17 @@ using Joints = Eigen::Matrix<Scalar, 6, 1>;
 
 /// Most samples a plan may hold (10⁷: 5.5 h at 500 Hz); a longer duration is invalid input.
 template <typename Scalar>
-constexpr Scalar max_samples() noexcept { return Scalar(1e7); }
+constexpr Scalar max_samples() noexcept {
+  return Scalar(1e7);
+}
 
 /// A finite, rigid pose (validate_pose() without the throw: goals are run-time data).
 template <typename Scalar>
 bool rigid(const Pose<Scalar>& T) noexcept {
   if (!detail::all_finite(T.matrix())) return false;
   const Matrix3<Scalar> R = T.linear();
-  return (R.transpose() * R - Matrix3<Scalar>::Identity()).cwiseAbs().maxCoeff() <= Tolerance<Scalar>::rotation() &&
+  return (R.transpose() * R - Matrix3<Scalar>::Identity()).cwiseAbs().maxCoeff() <=
+             Tolerance<Scalar>::rotation() &&
          R.determinant() > Scalar(0);
 }
 

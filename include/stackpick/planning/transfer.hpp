@@ -87,7 +87,8 @@ namespace stackpick {
 template <typename Scalar>
 TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
                                      const Eigen::Matrix<Scalar, 6, 1>& q_start, const Pose<Scalar>& goal,
-                                     Scalar duration, TransferTiming timing, const TransferParams<Scalar>& p = {}) {
+                                     Scalar duration, TransferTiming timing,
+                                     const TransferParams<Scalar>& p = {}) {
   using J = detail::transfer::Joints<Scalar>;
   validate(p);
   TransferPlan<Scalar> plan;
@@ -109,7 +110,8 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
   }
   auto movej_time = [&](const J& d) {
     const J g = d.cwiseAbs().cwiseMax(J::Constant(Scalar(1e-12)));
-    return TrapezoidalProfile<Scalar>((vmax.array() / g.array()).minCoeff(), (p.joint_acceleration / g.array()).minCoeff())
+    return TrapezoidalProfile<Scalar>((vmax.array() / g.array()).minCoeff(),
+                                      (p.joint_acceleration / g.array()).minCoeff())
         .duration();
   };
   if (p.fastest_solution) {
@@ -136,7 +138,8 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
   const Scalar vs = (vmax.array() / g.array()).minCoeff();
   const Scalar as = (p.joint_acceleration / g.array()).minCoeff();
   TrapezoidalProfile<Scalar> prof(vs, as);
-  if (timing == TransferTiming::Duration && prof.duration() < duration) prof = TrapezoidalProfile<Scalar>(vs, as, duration);
+  if (timing == TransferTiming::Duration && prof.duration() < duration)
+    prof = TrapezoidalProfile<Scalar>(vs, as, duration);
   const Scalar T = prof.duration();
   const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
   plan.time.reserve(static_cast<std::size_t>(n));
@@ -169,8 +172,9 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
  * @throws InvalidArgument naming the invalid field of @p p.
  */
 template <typename Scalar>
-TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik, const Eigen::Matrix<Scalar, 6, 1>& q_start,
-                                   const Pose<Scalar>& goal, Scalar duration, TransferTiming timing,
+TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik,
+                                   const Eigen::Matrix<Scalar, 6, 1>& q_start, const Pose<Scalar>& goal,
+                                   Scalar duration, TransferTiming timing,
                                    const TransferParams<Scalar>& p = {}) {
   using J = detail::transfer::Joints<Scalar>;
   validate(p);

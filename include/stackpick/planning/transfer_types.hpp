@@ -151,18 +151,21 @@ void validate(const TransferParams<Scalar>& p) {
   STACKPICK_CHECK(std::isfinite(p.via_radius) && p.via_radius >= Scalar(0), "transfer.via_radius",
                   "must be finite and >= 0");
   STACKPICK_CHECK(positive(p.via_min_radius), "transfer.via_min_radius", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(p.via_min_azimuth) && p.via_min_azimuth >= Scalar(0) && p.via_min_azimuth < pi<Scalar>,
-                  "transfer.via_min_azimuth", "must be in [0, pi)");
+  STACKPICK_CHECK(
+      std::isfinite(p.via_min_azimuth) && p.via_min_azimuth >= Scalar(0) && p.via_min_azimuth < pi<Scalar>,
+      "transfer.via_min_azimuth", "must be in [0, pi)");
   STACKPICK_CHECK(std::isfinite(p.via_opposite) && p.via_opposite > Scalar(0) && p.via_opposite <= pi<Scalar>,
                   "transfer.via_opposite", "must be in (0, pi]");
   STACKPICK_CHECK(positive(p.max_joint_step), "transfer.max_joint_step", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(p.max_speed_ratio) && p.max_speed_ratio >= Scalar(1), "transfer.max_speed_ratio",
-                  "must be finite and >= 1");
+  STACKPICK_CHECK(std::isfinite(p.max_speed_ratio) && p.max_speed_ratio >= Scalar(1),
+                  "transfer.max_speed_ratio", "must be finite and >= 1");
   STACKPICK_CHECK(p.probe_samples >= 2, "transfer.probe_samples", "must be >= 2");
-  STACKPICK_CHECK(positive(p.cartesian.linear_velocity), "transfer.cartesian.linear_velocity", "must be finite and > 0");
+  STACKPICK_CHECK(positive(p.cartesian.linear_velocity), "transfer.cartesian.linear_velocity",
+                  "must be finite and > 0");
   STACKPICK_CHECK(positive(p.cartesian.linear_acceleration), "transfer.cartesian.linear_acceleration",
                   "must be finite and > 0");
-  STACKPICK_CHECK(positive(p.cartesian.angular_velocity), "transfer.cartesian.angular_velocity", "must be finite and > 0");
+  STACKPICK_CHECK(positive(p.cartesian.angular_velocity), "transfer.cartesian.angular_velocity",
+                  "must be finite and > 0");
   STACKPICK_CHECK(positive(p.cartesian.angular_acceleration), "transfer.cartesian.angular_acceleration",
                   "must be finite and > 0");
 }
@@ -172,7 +175,7 @@ void validate(const TransferParams<Scalar>& p) {
 template <typename Scalar_>
 struct TransferPlan {
   using Scalar = Scalar_;
-  using JointVector = Eigen::Matrix<Scalar, 6, 1>;  ///< joint angles (rad)
+  using JointVector = Eigen::Matrix<Scalar, 6, 1>;       ///< joint angles (rad)
   TransferStatus status = TransferStatus::InvalidInput;  ///< Ok: time/q hold the trajectory
   TransferKind kind = TransferKind::Line;                ///< the path taken
   TransferReason reason = TransferReason::None;          ///< why it went joint-space
@@ -211,8 +214,9 @@ std::optional<Pose<Scalar>> via_point(const Pose<Scalar>& start, const Pose<Scal
   using V2 = Eigen::Matrix<Scalar, 2, 1>;
   const V2 pa = start.translation().template head<2>(), pb = goal.translation().template head<2>();
   const V2 d = pb - pa;
-  const Scalar s = d.squaredNorm() > Scalar(1e-12) ? std::clamp(-pa.dot(d) / d.squaredNorm(), Scalar(0), Scalar(1))
-                                                   : Scalar(0);
+  const Scalar s = d.squaredNorm() > Scalar(1e-12)
+                       ? std::clamp(-pa.dot(d) / d.squaredNorm(), Scalar(0), Scalar(1))
+                       : Scalar(0);
   const Scalar ang_a = std::atan2(pa.y(), pa.x()), ang_b = std::atan2(pb.y(), pb.x());
   Scalar diff = std::remainder(ang_b - ang_a, Scalar(2) * pi<Scalar>);
   if ((pa + s * d).norm() >= p.via_radius || std::abs(diff) <= p.via_min_azimuth) return std::nullopt;

@@ -149,8 +149,10 @@ using GramMatrix = Eigen::Matrix<Scalar, (N <= 6 ? N : 6), (N <= 6 ? N : 6)>;
  * @param[in] J a 6×N Jacobian
  */
 template <typename Derived>
-GramMatrix<typename Derived::Scalar, Derived::ColsAtCompileTime> gram(const Eigen::MatrixBase<Derived>& J) noexcept {
-  static_assert(Derived::RowsAtCompileTime == 6 && Derived::ColsAtCompileTime > 0, "gram expects a fixed-size 6xN matrix");
+GramMatrix<typename Derived::Scalar, Derived::ColsAtCompileTime> gram(
+    const Eigen::MatrixBase<Derived>& J) noexcept {
+  static_assert(Derived::RowsAtCompileTime == 6 && Derived::ColsAtCompileTime > 0,
+                "gram expects a fixed-size 6xN matrix");
   using Scalar = typename Derived::Scalar;
   constexpr int N = Derived::ColsAtCompileTime;
   GramMatrix<Scalar, N> G;
@@ -183,7 +185,8 @@ Eigen::Matrix<typename Derived::Scalar, 6, Derived::ColsAtCompileTime> weight_ja
 template <typename Derived>
 Vector6<typename Derived::Scalar> weight_twist(const Eigen::MatrixBase<Derived>& V,
                                                typename Derived::Scalar length) noexcept {
-  static_assert(Derived::RowsAtCompileTime == 6 && Derived::ColsAtCompileTime == 1, "weight_twist expects a 6-vector");
+  static_assert(Derived::RowsAtCompileTime == 6 && Derived::ColsAtCompileTime == 1,
+                "weight_twist expects a 6-vector");
   Vector6<typename Derived::Scalar> Vw = V;
   Vw.template tail<3>() *= length;
   return Vw;
@@ -212,7 +215,8 @@ bool dls_solve(const Eigen::MatrixBase<DJ>& J, const Eigen::MatrixBase<DV>& V, t
   using Scalar = typename DJ::Scalar;
   constexpr int N = DJ::ColsAtCompileTime;
   static_assert(DJ::RowsAtCompileTime == 6 && N > 0, "dls_solve expects a fixed-size 6xN Jacobian");
-  static_assert(DV::RowsAtCompileTime == 6 && DV::ColsAtCompileTime == 1, "dls_solve expects a 6-vector twist");
+  static_assert(DV::RowsAtCompileTime == 6 && DV::ColsAtCompileTime == 1,
+                "dls_solve expects a 6-vector twist");
   static_assert(DQ::RowsAtCompileTime == N && DQ::ColsAtCompileTime == 1, "qdot must be an N-vector");
   auto& out = const_cast<Eigen::MatrixBase<DQ>&>(qdot);  // Eigen's documented output idiom
   constexpr int K = N <= 6 ? N : 6;

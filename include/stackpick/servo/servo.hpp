@@ -32,7 +32,7 @@ namespace stackpick {
 /// @brief How the DLS damping λ is chosen each cycle.
 enum class DampingMode {
   Fixed,           ///< constant λ = ServoParams::lambda (the thesis's formula, ch. 5 step 3)
-  SigmaMin,       ///< Chiaverini: λ² = (1 − (σ_min/ε)²)·λ_max² below ε, else 0 (KDL wdls's law)
+  SigmaMin,        ///< Chiaverini: λ² = (1 − (σ_min/ε)²)·λ_max² below ε, else 0 (KDL wdls's law)
   Manipulability,  ///< Nakamura–Hanafusa: λ = λ_max·(1 − w/w₀)² below w₀, else 0
 };
 
@@ -64,12 +64,12 @@ enum class JointMarginPolicy {
 /// RejectedInput > HaltedAtJointLimit > HaltedAtSingularity >
 /// DeceleratingForSingularity > VelocityLimited > Ok.
 enum class ServoStatus {
-  Ok,                            ///< the command was followed as solved
-  VelocityLimited,              ///< uniformly scaled down to respect joint speed limits
+  Ok,                          ///< the command was followed as solved
+  VelocityLimited,             ///< uniformly scaled down to respect joint speed limits
   DeceleratingForSingularity,  ///< scaled down (0 < scale < 1) near a singularity
   HaltedAtSingularity,         ///< zero command: approaching past the hard-stop condition number
-  HaltedAtJointLimit,         ///< zero command: a joint would move toward its limit inside the margin
-  RejectedInput,                ///< NaN/Inf in q, twist or pose, or dt ≤ 0: zero command
+  HaltedAtJointLimit,          ///< zero command: a joint would move toward its limit inside the margin
+  RejectedInput,               ///< NaN/Inf in q, twist or pose, or dt ≤ 0: zero command
 };
 
 /// @brief A short name for a status ("ok", "decelerating_for_singularity", ...).
@@ -96,7 +96,7 @@ inline const char* to_string(ServoStatus s) noexcept {
  */
 template <typename Scalar_ = double>
 struct ServoParams {
-  using Scalar = Scalar_;  ///< float or double
+  using Scalar = Scalar_;                       ///< float or double
   DampingMode damping = DampingMode::SigmaMin;  ///< damping law
   /// Fixed λ (m) for DampingMode::Fixed (> 0). 0.02 m costs 1 % of the command at σ = 0.2.
   Scalar lambda = Scalar(0.02);
@@ -144,24 +144,24 @@ STACKPICK_SCALAR_ALIASES(ServoParams);
 /// @brief The plain result of one servo step.
 template <int N, typename Scalar_ = double>
 struct ServoResult {
-  using Scalar = Scalar_;  ///< float or double
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;  ///< joint positions (rad) or speeds (rad/s)
+  using Scalar = Scalar_;                            ///< float or double
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;   ///< joint positions (rad) or speeds (rad/s)
   JointVector joint_velocity = JointVector::Zero();  ///< q̇ command (rad/s), always finite
   /// q + q̇·dt (rad): the position command for position-controlled drives. On
   /// rejected_input: the last accepted q (zero before the first accepted step).
   JointVector next_position = JointVector::Zero();
   ServoStatus status = ServoStatus::RejectedInput;  ///< see ServoStatus
-  bool velocity_limited = false;  ///< the joint speed limits scaled the command (any status)
+  bool velocity_limited = false;    ///< the joint speed limits scaled the command (any status)
   std::uint64_t locked_joints = 0;  ///< bit i set: joint i was stopped at its margin (lock_joint policy)
   /// σ_min of W·J (m). Exact when measure_exact; otherwise a certified lower bound.
   Scalar sigma_min = Scalar(0);
   /// κ = σ_max/σ_min of W·J (+inf at a singularity). Exact when measure_exact;
   /// otherwise a certified upper bound (below lower_singularity_threshold).
   Scalar condition = std::numeric_limits<Scalar>::infinity();
-  bool measure_exact = false;       ///< see sigma_min, condition
-  Scalar damping = Scalar(0);       ///< λ used (m)
-  Scalar singularity_scale = Scalar(0);  ///< singularity deceleration factor in [0, 1]
-  Scalar velocity_scale = Scalar(0);     ///< joint-speed-limit factor in (0, 1]
+  bool measure_exact = false;                           ///< see sigma_min, condition
+  Scalar damping = Scalar(0);                           ///< λ used (m)
+  Scalar singularity_scale = Scalar(0);                 ///< singularity deceleration factor in [0, 1]
+  Scalar velocity_scale = Scalar(0);                    ///< joint-speed-limit factor in (0, 1]
   Vector6<Scalar> tcp_twist = Vector6<Scalar>::Zero();  ///< target (v_tcp; ω) in the base frame
   Pose<Scalar> base_T_tool = Pose<Scalar>::Identity();  ///< forward kinematics at q
 };
@@ -188,14 +188,14 @@ class Servo {
   static_assert(N >= 1 && N <= 64, "Servo supports 1 to 64 joints");
 
  public:
-  using Scalar = Scalar_;                              ///< float or double
-  using Chain = SerialChain<N, Scalar>;                ///< the kinematic model
-  using JointVector = Eigen::Matrix<Scalar, N, 1>;     ///< joint positions / speeds
-  using Jacobian = Eigen::Matrix<Scalar, 6, N>;        ///< 6×N geometric Jacobian
-  using Params = ServoParams<Scalar>;                  ///< configuration
-  using Result = ServoResult<N, Scalar>;               ///< per-step result
-  static constexpr int K = N <= 6 ? N : 6;             ///< size of the factored Gram matrix
-  using Gram = GramMatrix<Scalar, N>;                  ///< K×K
+  using Scalar = Scalar_;                           ///< float or double
+  using Chain = SerialChain<N, Scalar>;             ///< the kinematic model
+  using JointVector = Eigen::Matrix<Scalar, N, 1>;  ///< joint positions / speeds
+  using Jacobian = Eigen::Matrix<Scalar, 6, N>;     ///< 6×N geometric Jacobian
+  using Params = ServoParams<Scalar>;               ///< configuration
+  using Result = ServoResult<N, Scalar>;            ///< per-step result
+  static constexpr int K = N <= 6 ? N : 6;          ///< size of the factored Gram matrix
+  using Gram = GramMatrix<Scalar, N>;               ///< K×K
 
   /**
    * @brief Configures the servo (configuration time: checks and throws).
@@ -208,32 +208,39 @@ class Servo {
   explicit Servo(const Chain& chain, const Params& params = Params()) : chain_(chain), params_(params) {
     const Params& p = params;
     auto positive = [](Scalar x) { return std::isfinite(x) && x > Scalar(0); };
-    STACKPICK_CHECK(std::isfinite(p.lambda) && p.lambda >= Scalar(0), "params.lambda", "must be finite and >= 0");
+    STACKPICK_CHECK(std::isfinite(p.lambda) && p.lambda >= Scalar(0), "params.lambda",
+                    "must be finite and >= 0");
     STACKPICK_CHECK(p.damping != DampingMode::Fixed || p.lambda > Scalar(0), "params.lambda",
                     "must be > 0 with DampingMode::Fixed (lambda = 0 is the undamped inverse)");
     STACKPICK_CHECK(positive(p.lambda_max), "params.lambda_max", "must be finite and > 0");
     STACKPICK_CHECK(positive(p.sigma_epsilon), "params.sigma_epsilon", "must be finite and > 0");
-    STACKPICK_CHECK(positive(p.manipulability_threshold), "params.manipulability_threshold", "must be finite and > 0");
-    STACKPICK_CHECK(positive(p.characteristic_length), "params.characteristic_length", "must be finite and > 0");
-    STACKPICK_CHECK(std::isfinite(p.lower_singularity_threshold) && p.lower_singularity_threshold >= Scalar(1),
-                    "params.lower_singularity_threshold", "must be finite and >= 1 (a condition number)");
+    STACKPICK_CHECK(positive(p.manipulability_threshold), "params.manipulability_threshold",
+                    "must be finite and > 0");
+    STACKPICK_CHECK(positive(p.characteristic_length), "params.characteristic_length",
+                    "must be finite and > 0");
+    STACKPICK_CHECK(
+        std::isfinite(p.lower_singularity_threshold) && p.lower_singularity_threshold >= Scalar(1),
+        "params.lower_singularity_threshold", "must be finite and >= 1 (a condition number)");
     STACKPICK_CHECK(std::isfinite(p.hard_stop_singularity_threshold) &&
                         p.hard_stop_singularity_threshold > p.lower_singularity_threshold,
-                    "params.hard_stop_singularity_threshold", "must be finite and > lower_singularity_threshold");
+                    "params.hard_stop_singularity_threshold",
+                    "must be finite and > lower_singularity_threshold");
     STACKPICK_CHECK(std::isfinite(p.leaving_singularity_threshold_multiplier) &&
                         p.leaving_singularity_threshold_multiplier > Scalar(1),
                     "params.leaving_singularity_threshold_multiplier", "must be finite and > 1");
     STACKPICK_CHECK(!std::isnan(p.scale_recovery_rate) && p.scale_recovery_rate > Scalar(0),
                     "params.scale_recovery_rate", "must be > 0 (may be +inf)");
-    STACKPICK_CHECK(positive(p.direction_probe_step), "params.direction_probe_step", "must be finite and > 0");
+    STACKPICK_CHECK(positive(p.direction_probe_step), "params.direction_probe_step",
+                    "must be finite and > 0");
     STACKPICK_CHECK(std::isfinite(p.direction_deadband) && p.direction_deadband >= Scalar(0),
                     "params.direction_deadband", "must be finite and >= 0");
     STACKPICK_CHECK(std::isfinite(p.joint_margin) && p.joint_margin >= Scalar(0), "params.joint_margin",
                     "must be finite and >= 0");
     for (int i = 0; i < N; ++i)
-      STACKPICK_CHECK(Scalar(2) * p.joint_margin < chain.limits().upper(i) - chain.limits().lower(i),
-                      "params.joint_margin", "twice the margin does not fit inside joint " + std::to_string(i) +
-                                                 "'s position range");
+      STACKPICK_CHECK(
+          Scalar(2) * p.joint_margin < chain.limits().upper(i) - chain.limits().lower(i),
+          "params.joint_margin",
+          "twice the margin does not fit inside joint " + std::to_string(i) + "'s position range");
     reset();
   }
 
@@ -251,8 +258,9 @@ class Servo {
   Result step(const JointVector& q, const Twist<Scalar>& twist_X, const Pose<Scalar>& base_T_X,
               Scalar dt) noexcept {
     Result r;  // the only result object: returned by name on every path (no copy)
-    if (!(dt > Scalar(0)) || !std::isfinite(dt) || !detail::all_finite(q) || !detail::all_finite(twist_X.coeffs()) ||
-        !detail::all_finite(base_T_X.linear()) || !detail::all_finite(base_T_X.translation())) {
+    if (!(dt > Scalar(0)) || !std::isfinite(dt) || !detail::all_finite(q) ||
+        !detail::all_finite(twist_X.coeffs()) || !detail::all_finite(base_T_X.linear()) ||
+        !detail::all_finite(base_T_X.translation())) {
       reject(r);
       return r;
     }
@@ -276,7 +284,8 @@ class Servo {
     // tentative damping (λ for the fixed law, 0 for the adaptive ones); the factor gives
     // a free certificate for the measure and is reused for the solve when the damping
     // stays at its tentative value, which is every cycle away from singularities.
-    const Scalar lambda0_sq = params_.damping == DampingMode::Fixed ? params_.lambda * params_.lambda : Scalar(0);
+    const Scalar lambda0_sq =
+        params_.damping == DampingMode::Fixed ? params_.lambda * params_.lambda : Scalar(0);
     Gram A = G;
     A.diagonal().array() += lambda0_sq;
     detail::FixedCholesky<Scalar, K> factor;
@@ -472,11 +481,11 @@ class Servo {
   // G is the Gram matrix of Jw, reused when nothing is locked. A failed factorisation
   // (λ = 0 and rounding at the edge of the certified region, or a locked subset that is
   // rank deficient) is retried once with full damping.
-  bool solve(const Jacobian& Jw, const Gram& G, const Vector6<Scalar>& Vw, Scalar lambda_sq, std::uint64_t locked,
-             JointVector& qdot) const noexcept {
+  bool solve(const Jacobian& Jw, const Gram& G, const Vector6<Scalar>& Vw, Scalar lambda_sq,
+             std::uint64_t locked, JointVector& qdot) const noexcept {
     if (solve_once(Jw, G, Vw, lambda_sq, locked, qdot)) return true;
     const Scalar full = params_.damping == DampingMode::Fixed ? params_.lambda * params_.lambda
-                                                               : params_.lambda_max * params_.lambda_max;
+                                                              : params_.lambda_max * params_.lambda_max;
     return lambda_sq < full && solve_once(Jw, G, Vw, full, locked, qdot);
   }
 

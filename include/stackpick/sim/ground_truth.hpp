@@ -34,10 +34,10 @@ namespace stackpick {
 
 /// @brief Ground truth of one notch in one frame.
 struct NotchTruth {
-  int index = 0;                       ///< notch number along the line (0 = most downstream)
-  Eigen::Vector3d world{};             ///< position by the cell-model definition, W, m
-  Eigen::Vector3d camera{};            ///< the same point in the colour camera frame, m
-  Eigen::Vector2d pixel{};             ///< its pixel (u, v) in the colour image
+  int index = 0;             ///< notch number along the line (0 = most downstream)
+  Eigen::Vector3d world{};   ///< position by the cell-model definition, W, m
+  Eigen::Vector3d camera{};  ///< the same point in the colour camera frame, m
+  Eigen::Vector2d pixel{};   ///< its pixel (u, v) in the colour image
   /// Pixel of the camera-facing side face's top edge (the trapezoid's outer parallel
   /// side), at the middle of the protrusion; the point (x_mid, y_n ∓ e/2, z_top).
   Eigen::Vector2d face_top_pixel{};
@@ -48,22 +48,22 @@ struct NotchTruth {
 
 /// @brief Ground truth of the stack that a notch ends (docs/cell-model.md).
 struct StackTruth {
-  int index = 0;             ///< stack number (stack i ends at notch i)
-  int envelopes = 0;         ///< envelopes in the stack, including its notch
-  double thickness = 0;      ///< along the belt: envelopes × envelope thickness, m
-  double length = 0;         ///< across the belt (the envelope width), m
-  double height = 0;         ///< the envelope height, m
-  double y_downstream = 0;   ///< y_W of the stack's downstream face at this time, m
-  double y_upstream = 0;     ///< y_W of its upstream face (the notch's upstream face), m
+  int index = 0;            ///< stack number (stack i ends at notch i)
+  int envelopes = 0;        ///< envelopes in the stack, including its notch
+  double thickness = 0;     ///< along the belt: envelopes × envelope thickness, m
+  double length = 0;        ///< across the belt (the envelope width), m
+  double height = 0;        ///< the envelope height, m
+  double y_downstream = 0;  ///< y_W of the stack's downstream face at this time, m
+  double y_upstream = 0;    ///< y_W of its upstream face (the notch's upstream face), m
 };
 
 /// @brief Ground truth of one frame.
 struct FrameTruth {
-  double timestamp = 0;                 ///< s
-  std::vector<NotchTruth> notches;      ///< visible notches, most downstream first
-  std::vector<StackTruth> stacks;       ///< stacks[i] is the stack that notches[i] ends
-  Eigen::Vector3d belt_velocity{};      ///< W, m/s
-  double speed = 0;                     ///< |belt_velocity|, m/s
+  double timestamp = 0;             ///< s
+  std::vector<NotchTruth> notches;  ///< visible notches, most downstream first
+  std::vector<StackTruth> stacks;   ///< stacks[i] is the stack that notches[i] ends
+  Eigen::Vector3d belt_velocity{};  ///< W, m/s
+  double speed = 0;                 ///< |belt_velocity|, m/s
 };
 
 namespace detail {
@@ -75,8 +75,8 @@ namespace detail {
  */
 template <typename Scalar>
 inline bool ray_box(const Eigen::Matrix<Scalar, 3, 1>& o, const Eigen::Matrix<Scalar, 3, 1>& inv_d,
-                    const Eigen::Matrix<Scalar, 3, 1>& lo, const Eigen::Matrix<Scalar, 3, 1>& hi, Scalar t_min,
-                    Scalar& t_best, int& axis, int& sign) noexcept {
+                    const Eigen::Matrix<Scalar, 3, 1>& lo, const Eigen::Matrix<Scalar, 3, 1>& hi,
+                    Scalar t_min, Scalar& t_best, int& axis, int& sign) noexcept {
   Scalar t_near = -std::numeric_limits<Scalar>::infinity();
   Scalar t_far = std::numeric_limits<Scalar>::infinity();
   int ax = 0, sg = 0;
@@ -151,8 +151,8 @@ inline void append_json_vec(std::string& s, const double* v, int n) {
  * @param[in] world_T_camera its mounting pose
  * @param[in] t              time, s
  */
-inline FrameTruth ground_truth(const CellScene& scene, const CameraModeld& camera, const Posed& world_T_camera,
-                               double t) {
+inline FrameTruth ground_truth(const CellScene& scene, const CameraModeld& camera,
+                               const Posed& world_T_camera, double t) {
   FrameTruth out;
   out.timestamp = t;
   out.belt_velocity = Eigen::Vector3d(0.0, scene.belt.speed, 0.0);

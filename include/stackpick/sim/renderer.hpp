@@ -66,11 +66,12 @@ struct RgbdFrame {
   cv::Mat color;         ///< CV_8UC3 BGR, colour camera grid
   cv::Mat depth;         ///< CV_16UC1, depth_scale units, depth-stream grid (= colour grid when aligned)
   cv::Mat radiance;      ///< CV_32FC3 linear noiseless radiance (white top face = 1), colour grid
-  cv::Mat depth_ideal;   ///< CV_32FC1 exact camera-frame z at each pixel centre, m, depth-stream grid; 0 = nothing
-  FrameTruth truth;      ///< exact ground truth (colour camera)
-  ExposureInfo exposure; ///< the exposure the colour frame was taken with
-  int mixed_pixels = 0;  ///< pixels that were supersampled
-  cv::Mat mixed;         ///< CV_8UC1, colour grid: 1 where the pixel was supersampled
+  cv::Mat
+      depth_ideal;  ///< CV_32FC1 exact camera-frame z at each pixel centre, m, depth-stream grid; 0 = nothing
+  FrameTruth truth;       ///< exact ground truth (colour camera)
+  ExposureInfo exposure;  ///< the exposure the colour frame was taken with
+  int mixed_pixels = 0;   ///< pixels that were supersampled
+  cv::Mat mixed;          ///< CV_8UC1, colour grid: 1 where the pixel was supersampled
 };
 
 namespace detail {
@@ -79,19 +80,23 @@ namespace detail {
 /// ray parameter is then the camera-frame depth), at pixel centres and pixel corners.
 class RayTable {
  public:
-  RayTable(const CameraModeld& model, const Posed& world_T_camera) : model_(model), world_T_camera_(world_T_camera) {
+  RayTable(const CameraModeld& model, const Posed& world_T_camera)
+      : model_(model), world_T_camera_(world_T_camera) {
     camera_T_world_ = world_T_camera.inverse();
     const int W = model.width(), H = model.height();
     const Eigen::Matrix3d R = world_T_camera.linear();
     origin_ = world_T_camera.translation().cast<float>();
     auto fill = [&](std::vector<float>& dst, int w, int h, double off) {
-      dst.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3, std::numeric_limits<float>::quiet_NaN());
+      dst.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 3,
+                 std::numeric_limits<float>::quiet_NaN());
       for (int j = 0; j < h; ++j)
         for (int i = 0; i < w; ++i) {
           const auto ray = model.pixel_to_ray(Eigen::Vector2d(i + off, j + off));
           if (!ray) continue;
           const Eigen::Vector3d d = R * *ray;
-          float* p = &dst[(static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)) * 3];
+          float* p =
+              &dst[(static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)) *
+                   3];
           p[0] = static_cast<float>(d.x());
           p[1] = static_cast<float>(d.y());
           p[2] = static_cast<float>(d.z());
@@ -106,7 +111,9 @@ class RayTable {
   const Posed& camera_T_world() const noexcept { return camera_T_world_; }
   const Eigen::Vector3f& origin() const noexcept { return origin_; }
   const float* center(int u, int v) const noexcept {
-    return &center_[(static_cast<std::size_t>(v) * static_cast<std::size_t>(model_.width()) + static_cast<std::size_t>(u)) * 3];
+    return &center_[(static_cast<std::size_t>(v) * static_cast<std::size_t>(model_.width()) +
+                     static_cast<std::size_t>(u)) *
+                    3];
   }
   /// Direction at sub-pixel offset (fu, fv) ∈ [0, 1]² from pixel (u, v)'s top-left corner.
   bool sub(int u, int v, float fu, float fv, Eigen::Vector3f& d) const noexcept {
@@ -173,7 +180,8 @@ inline const std::array<BoxEdge, 12>& box_edges() {
       for (int sa = 0; sa < 2; ++sa)
         for (int sb = 0; sb < 2; ++sb) {
           const int base = (sa << a) | (sb << b);
-          e[static_cast<std::size_t>(n++)] = BoxEdge{base, base | (1 << axis), a, sa ? 1 : -1, b, sb ? 1 : -1};
+          e[static_cast<std::size_t>(n++)] =
+              BoxEdge{base, base | (1 << axis), a, sa ? 1 : -1, b, sb ? 1 : -1};
         }
     }
     return e;
@@ -300,8 +308,8 @@ inline TileBins bin_boxes(const RayTable& view, const std::vector<SceneBox>& box
 }
 
 /// Nearest surface along o + t·d: the belt plane z = 0 or one of the tile's boxes.
-inline Hit cast(const Eigen::Vector3f& o, const Eigen::Vector3f& d, const CastBox* boxes, const std::uint16_t* first,
-                const std::uint16_t* last) noexcept {
+inline Hit cast(const Eigen::Vector3f& o, const Eigen::Vector3f& d, const CastBox* boxes,
+                const std::uint16_t* first, const std::uint16_t* last) noexcept {
   Hit h;
   if (d.z() < 0) {
     h.t = -o.z() / d.z();
@@ -338,7 +346,8 @@ inline double shade_factor(const ShadeContext& c, int axis, int sign) noexcept {
 }
 
 /// Linear radiance (BGR) of the surface hit at world point p.
-inline Eigen::Vector3f shade(const ShadeContext& c, const Hit& h, const Eigen::Vector3f& o, const Eigen::Vector3f& d) {
+inline Eigen::Vector3f shade(const ShadeContext& c, const Hit& h, const Eigen::Vector3f& o,
+                             const Eigen::Vector3f& d) {
   if (h.box == -2) return Eigen::Vector3f::Zero();
   const Eigen::Vector3d p = (o + h.t * d).cast<double>();
   if (h.box == -1) {
@@ -391,7 +400,8 @@ class RgbdRenderer {
    */
   explicit RgbdRenderer(const CameraIntrinsicsd& color = {},
                         const Posed& world_T_camera = CameraFile::default_world_T_camera(),
-                        const ColorSensorParams& color_sensor = {}, const DepthSensorParams& depth_sensor = {},
+                        const ColorSensorParams& color_sensor = {},
+                        const DepthSensorParams& depth_sensor = {},
                         const std::optional<DepthCameraSetup>& depth_camera = std::nullopt)
       : color_sensor_(checked(color_sensor)),
         depth_sensor_(checked(depth_sensor)),
@@ -399,14 +409,17 @@ class RgbdRenderer {
         depth_camera_(depth_camera) {
     if (depth_camera_) {
       validate_pose(depth_camera_->color_T_depth, "color_T_depth");
-      depth_view_.emplace(CameraModeld(depth_camera_->intrinsics), world_T_camera * depth_camera_->color_T_depth);
+      depth_view_.emplace(CameraModeld(depth_camera_->intrinsics),
+                          world_T_camera * depth_camera_->color_T_depth);
     }
   }
 
   /// The colour camera model.
   const CameraModeld& color_camera() const noexcept { return color_view_.model(); }
   /// The depth stream's model (the colour one when depth is aligned).
-  const CameraModeld& depth_camera() const noexcept { return depth_view_ ? depth_view_->model() : color_view_.model(); }
+  const CameraModeld& depth_camera() const noexcept {
+    return depth_view_ ? depth_view_->model() : color_view_.model();
+  }
   /// Colour camera mounting pose.
   const Posed& world_T_camera() const noexcept { return color_view_.world_T_camera(); }
   /// Depth camera pose in W (the colour pose when aligned).
@@ -452,7 +465,8 @@ class RgbdRenderer {
     const std::vector<SceneBox> boxes = scene_boxes(scene, t);
     STACKPICK_CHECK(boxes.size() < 65535, "scene", "too many boxes (at most 65534)");
     std::vector<detail::CastBox> cboxes(boxes.size());
-    for (std::size_t i = 0; i < boxes.size(); ++i) cboxes[i] = {boxes[i].min.cast<float>(), boxes[i].max.cast<float>()};
+    for (std::size_t i = 0; i < boxes.size(); ++i)
+      cboxes[i] = {boxes[i].min.cast<float>(), boxes[i].max.cast<float>()};
     const std::vector<double> prefix = detail::envelope_brightness_prefix(scene.line);
 
     detail::ShadeContext ctx;
@@ -479,8 +493,11 @@ class RgbdRenderer {
       const Eigen::Vector3d c = cv_.world_T_camera().translation();
       for (const SceneBox& b : boxes)
         for (const detail::BoxEdge& e : detail::box_edges()) {
-          if (!detail::face_toward(b, e.axis_a, e.sign_a, c) && !detail::face_toward(b, e.axis_b, e.sign_b, c)) continue;
-          const auto poly = detail::project_polyline(cv_, detail::box_corner(b, e.c0), detail::box_corner(b, e.c1));
+          if (!detail::face_toward(b, e.axis_a, e.sign_a, c) &&
+              !detail::face_toward(b, e.axis_b, e.sign_b, c))
+            continue;
+          const auto poly =
+              detail::project_polyline(cv_, detail::box_corner(b, e.c0), detail::box_corner(b, e.c1));
           for (std::size_t i = 1; i < poly.size(); ++i) detail::mark_segment(mixed, poly[i - 1], poly[i]);
         }
     }
@@ -497,8 +514,10 @@ class RgbdRenderer {
     const float inv_n = 1.0f / static_cast<float>(n);
     const Eigen::Vector3f belt = scene.belt.albedo.cast<float>();
     const bool glare_on = scene.glare.enabled;
-    const float glare_x = static_cast<float>(scene.glare.center_xy.x()), glare_y = static_cast<float>(scene.glare.center_xy.y());
-    const float glare_r2_max = static_cast<float>(25.0 * scene.glare.sigma * scene.glare.sigma);  // as in shade()
+    const float glare_x = static_cast<float>(scene.glare.center_xy.x()),
+                glare_y = static_cast<float>(scene.glare.center_xy.y());
+    const float glare_r2_max =
+        static_cast<float>(25.0 * scene.glare.sigma * scene.glare.sigma);  // as in shade()
     const float glare_k = static_cast<float>(-0.5 / (scene.glare.sigma * scene.glare.sigma));
     const float glare_peak = static_cast<float>(scene.glare.peak);
     for (int v = 0; v < H; ++v) {
@@ -549,7 +568,8 @@ class RgbdRenderer {
         dep[u] = z;
       }
     }
-    detail::expose_color(out.radiance, color_sensor_, scene.lighting.illuminance_lux, seed, out.color, &out.exposure);
+    detail::expose_color(out.radiance, color_sensor_, scene.lighting.illuminance_lux, seed, out.color,
+                         &out.exposure);
 
     if (depth_view_) {
       const detail::RayTable& dv = *depth_view_;
@@ -563,8 +583,8 @@ class RgbdRenderer {
           const float* dc = dv.center(u, v);
           dep[u] = 0.0f;
           if (!std::isfinite(dc[0])) continue;
-          const detail::Hit h = detail::cast(od, Eigen::Vector3f(dc[0], dc[1], dc[2]), cboxes.data(), dbins.begin(u, v),
-                                             dbins.end(u, v));
+          const detail::Hit h = detail::cast(od, Eigen::Vector3f(dc[0], dc[1], dc[2]), cboxes.data(),
+                                             dbins.begin(u, v), dbins.end(u, v));
           if (h.box != -2) dep[u] = h.t;
         }
       }

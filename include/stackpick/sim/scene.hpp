@@ -41,15 +41,15 @@ struct BeltParams {
  * its notch envelope (docs/cell-model.md "Envelopes and notches").
  */
 struct EnvelopeLineParams {
-  int stacks = 8;                      ///< complete stacks (each ends with a notch)
-  int envelopes_per_stack = 200;       ///< N, including the notch envelope
-  int trailing_envelopes = 100;        ///< envelopes upstream of the last notch (an unfinished stack, no notch)
-  double envelope_width = 0.241;       ///< across the belt (x_W), m
-  double envelope_height = 0.105;      ///< z_W, m; the stack-top height
+  int stacks = 8;                  ///< complete stacks (each ends with a notch)
+  int envelopes_per_stack = 200;   ///< N, including the notch envelope
+  int trailing_envelopes = 100;    ///< envelopes upstream of the last notch (an unfinished stack, no notch)
+  double envelope_width = 0.241;   ///< across the belt (x_W), m
+  double envelope_height = 0.105;  ///< z_W, m; the stack-top height
   double envelope_thickness = 0.000775;  ///< along the belt (y_W), m
-  double l_notch = 0.015;              ///< sideways shift of each notch envelope toward −x_W, m
-  double center_x = 0.80;              ///< x_W of the line's centre (the belt centre line), m
-  double leading_y = 0.62;             ///< y_W of the leading (downstream) face at t = 0, m
+  double l_notch = 0.015;                ///< sideways shift of each notch envelope toward −x_W, m
+  double center_x = 0.80;                ///< x_W of the line's centre (the belt centre line), m
+  double leading_y = 0.62;               ///< y_W of the leading (downstream) face at t = 0, m
   /// Colour of stack s = stack_colors[s % size()] (the trailing envelopes take the next
   /// index); empty means every stack is `default_color`.
   std::vector<ReflectanceBGR> stack_colors{};
@@ -64,21 +64,22 @@ struct EnvelopeLineParams {
 /// @brief Holder rails on both sides of the line (fixed in W, not moving with the belt).
 struct HolderRailsParams {
   bool enabled = true;
-  double height = 0.03;     ///< m (docs/cell-model.md)
-  double width = 0.02;      ///< m across the belt
-  double near_gap = 0.025;  ///< gap between the line's near (−x) face and the near rail, m (must exceed l_notch)
-  double far_gap = 0.005;   ///< gap between the line's far (+x) face and the far rail, m
-  double y_min = -3.0;      ///< rail extent along the belt, m
+  double height = 0.03;  ///< m (docs/cell-model.md)
+  double width = 0.02;   ///< m across the belt
+  double near_gap =
+      0.025;  ///< gap between the line's near (−x) face and the near rail, m (must exceed l_notch)
+  double far_gap = 0.005;  ///< gap between the line's far (+x) face and the far rail, m
+  double y_min = -3.0;     ///< rail extent along the belt, m
   double y_max = 3.0;
   ReflectanceBGR albedo{0.30, 0.31, 0.32};  ///< brushed aluminium, matte approximation
 };
 
 /// @brief An axis-aligned box (world frame at t = 0), e.g. a stray object on the belt.
 struct ClutterBox {
-  Eigen::Vector3d min{0.45, -0.30, 0.0};  ///< lower corner, m
-  Eigen::Vector3d max{0.52, -0.22, 0.04};  ///< upper corner, m
+  Eigen::Vector3d min{0.45, -0.30, 0.0};    ///< lower corner, m
+  Eigen::Vector3d max{0.52, -0.22, 0.04};   ///< upper corner, m
   ReflectanceBGR albedo{0.20, 0.45, 0.70};  ///< default: a brown cardboard box
-  bool on_belt = true;  ///< moves with the belt (false: fixed in W)
+  bool on_belt = true;                      ///< moves with the belt (false: fixed in W)
 };
 
 /**
@@ -101,9 +102,9 @@ struct GlarePatch {
  * ambient + (1 − ambient)·|L_xy|/L_z: top faces are always the brightest.
  */
 struct LightingParams {
-  double illuminance_lux = 200.0;                 ///< on the belt; the thesis ranged 42–418 lux (chapter 6)
-  Eigen::Vector3d direction{0.25, -0.15, 1.0};    ///< toward the light, W (normalised on use); must point up
-  double ambient = 0.30;                          ///< share of diffuse sky light, [0, 1]
+  double illuminance_lux = 200.0;               ///< on the belt; the thesis ranged 42–418 lux (chapter 6)
+  Eigen::Vector3d direction{0.25, -0.15, 1.0};  ///< toward the light, W (normalised on use); must point up
+  double ambient = 0.30;                        ///< share of diffuse sky light, [0, 1]
 };
 
 /// @brief The whole cell scene. Defaults: docs/cell-model.md.
@@ -126,8 +127,8 @@ enum class SurfaceKind : std::uint8_t { Belt, Envelopes, Rail, Clutter };
  * that envelope's downstream face, so that a hit point maps back to its envelope.
  */
 struct SceneBox {
-  Eigen::Vector3d min{};   ///< lower corner, m (W)
-  Eigen::Vector3d max{};   ///< upper corner, m (W)
+  Eigen::Vector3d min{};  ///< lower corner, m (W)
+  Eigen::Vector3d max{};  ///< upper corner, m (W)
   ReflectanceBGR albedo{};
   SurfaceKind kind = SurfaceKind::Clutter;
   int stack = -1;          ///< stack index (envelope boxes), −1 otherwise
@@ -148,16 +149,19 @@ inline void validate_scene(const CellScene& s) {
                   "must be in [2, 100000]");
   STACKPICK_CHECK(L.trailing_envelopes >= 0 && L.trailing_envelopes <= 100000, "line.trailing_envelopes",
                   "must be in [0, 100000]");
-  STACKPICK_CHECK(std::isfinite(L.envelope_width) && L.envelope_width > 0, "line.envelope_width", "must be positive");
-  STACKPICK_CHECK(std::isfinite(L.envelope_height) && L.envelope_height > 0, "line.envelope_height", "must be positive");
+  STACKPICK_CHECK(std::isfinite(L.envelope_width) && L.envelope_width > 0, "line.envelope_width",
+                  "must be positive");
+  STACKPICK_CHECK(std::isfinite(L.envelope_height) && L.envelope_height > 0, "line.envelope_height",
+                  "must be positive");
   STACKPICK_CHECK(std::isfinite(L.envelope_thickness) && L.envelope_thickness > 0, "line.envelope_thickness",
                   "must be positive");
   STACKPICK_CHECK(std::isfinite(L.l_notch) && L.l_notch >= 0 && L.l_notch < L.envelope_width, "line.l_notch",
                   "must be in [0, envelope_width)");
   STACKPICK_CHECK(std::isfinite(L.center_x) && std::isfinite(L.leading_y), "line.center_x",
                   "centre and leading_y must be finite");
-  STACKPICK_CHECK(std::isfinite(L.envelope_variation) && L.envelope_variation >= 0 && L.envelope_variation < 0.5,
-                  "line.envelope_variation", "must be in [0, 0.5)");
+  STACKPICK_CHECK(
+      std::isfinite(L.envelope_variation) && L.envelope_variation >= 0 && L.envelope_variation < 0.5,
+      "line.envelope_variation", "must be in [0, 0.5)");
   if (s.rails.enabled) {
     STACKPICK_CHECK(std::isfinite(s.rails.height) && s.rails.height > 0, "rails.height", "must be positive");
     STACKPICK_CHECK(std::isfinite(s.rails.width) && s.rails.width > 0, "rails.width", "must be positive");
@@ -170,13 +174,15 @@ inline void validate_scene(const CellScene& s) {
     STACKPICK_CHECK(c.min.allFinite() && c.max.allFinite() && (c.max - c.min).minCoeff() > 0, "clutter",
                     "box corners must be finite with max > min");
   if (s.glare.enabled)
-    STACKPICK_CHECK(std::isfinite(s.glare.sigma) && s.glare.sigma > 0 && std::isfinite(s.glare.peak) && s.glare.peak >= 0,
-                    "glare", "sigma must be positive and peak non-negative");
-  STACKPICK_CHECK(std::isfinite(s.lighting.illuminance_lux) && s.lighting.illuminance_lux > 0, "lighting.illuminance_lux",
-                  "must be positive");
+    STACKPICK_CHECK(
+        std::isfinite(s.glare.sigma) && s.glare.sigma > 0 && std::isfinite(s.glare.peak) && s.glare.peak >= 0,
+        "glare", "sigma must be positive and peak non-negative");
+  STACKPICK_CHECK(std::isfinite(s.lighting.illuminance_lux) && s.lighting.illuminance_lux > 0,
+                  "lighting.illuminance_lux", "must be positive");
   STACKPICK_CHECK(s.lighting.direction.allFinite() && s.lighting.direction.z() > 0, "lighting.direction",
                   "must be finite and point up (z > 0)");
-  STACKPICK_CHECK(s.lighting.ambient >= 0 && s.lighting.ambient <= 1, "lighting.ambient", "must be in [0, 1]");
+  STACKPICK_CHECK(s.lighting.ambient >= 0 && s.lighting.ambient <= 1, "lighting.ambient",
+                  "must be in [0, 1]");
 }
 
 /// Colour of stack @p s (the trailing unfinished stack is s = stacks).
@@ -191,7 +197,9 @@ inline int total_envelopes(const EnvelopeLineParams& L) noexcept {
 }
 
 /// y_W of the line's leading (downstream) face at time @p t, m.
-inline double leading_face_y(const CellScene& s, double t) noexcept { return s.line.leading_y + s.belt.speed * t; }
+inline double leading_face_y(const CellScene& s, double t) noexcept {
+  return s.line.leading_y + s.belt.speed * t;
+}
 
 /**
  * @brief The scene at time @p t as world-frame axis-aligned boxes (the belt plane z = 0

@@ -44,11 +44,11 @@ enum class ExposureMode { Auto, Fixed };
 /// @brief Colour sensor parameters (defaults: a D455-class global-shutter RGB sensor).
 struct ColorSensorParams {
   ExposureMode exposure = ExposureMode::Auto;
-  double exposure_time_s = 0.010;     ///< fixed mode: exposure time, s (white paper ≈ 90 % at 418 lux)
-  double gain = 1.0;                  ///< fixed mode: analog gain
-  double auto_target = 0.18;          ///< auto mode: mean signal as a fraction of full scale
-  double min_exposure_time_s = 1e-4;  ///< auto mode limits
-  double max_exposure_time_s = 0.033; ///< one frame at 30 fps
+  double exposure_time_s = 0.010;      ///< fixed mode: exposure time, s (white paper ≈ 90 % at 418 lux)
+  double gain = 1.0;                   ///< fixed mode: analog gain
+  double auto_target = 0.18;           ///< auto mode: mean signal as a fraction of full scale
+  double min_exposure_time_s = 1e-4;   ///< auto mode limits
+  double max_exposure_time_s = 0.033;  ///< one frame at 30 fps
   double max_gain = 8.0;
   double electrons_per_lux_second = 2500.0;  ///< k: electrons per lux·s for a white top face
   double full_well_electrons = 10000.0;      ///< saturation
@@ -58,23 +58,24 @@ struct ColorSensorParams {
   /// Gaussian σ of the lens's blur, px, applied to the radiance before exposure. 0 (the
   /// default) keeps the optics ideal; real M12/C-mount lenses are about 0.4–0.7 px.
   double optical_blur_px = 0.0;
-  int edge_samples_per_axis = 4;   ///< supersampling grid in pixels with mixed coverage (n×n samples)
-  bool supersample_all = false;    ///< supersample every pixel (the naive reference; slow)
+  int edge_samples_per_axis = 4;  ///< supersampling grid in pixels with mixed coverage (n×n samples)
+  bool supersample_all = false;   ///< supersample every pixel (the naive reference; slow)
 };
 
 /// @brief Depth sensor parameters (defaults: a D455-class active stereo camera).
 struct DepthSensorParams {
-  double depth_scale = 0.001;      ///< metres per depth unit (docs/cell-model.md)
-  double subpixel = 0.08;          ///< s: RMS disparity error, pixels
-  double baseline = 0.095;         ///< B: stereo baseline, m (D455)
-  int resolve_window = 5;          ///< median window (3 or 5 px; 1 = off): structures narrower than ~half of it vanish
-  double edge_blur_px = 1.2;       ///< Gaussian σ of the edge blur, px (0 = off)
-  double edge_hole_threshold = 0.03;     ///< depth step within 3×3 px that counts as a discontinuity, m
-  double edge_hole_probability = 0.35;   ///< chance that a pixel at a discontinuity has no data
+  double depth_scale = 0.001;  ///< metres per depth unit (docs/cell-model.md)
+  double subpixel = 0.08;      ///< s: RMS disparity error, pixels
+  double baseline = 0.095;     ///< B: stereo baseline, m (D455)
+  int resolve_window =
+      5;  ///< median window (3 or 5 px; 1 = off): structures narrower than ~half of it vanish
+  double edge_blur_px = 1.2;               ///< Gaussian σ of the edge blur, px (0 = off)
+  double edge_hole_threshold = 0.03;       ///< depth step within 3×3 px that counts as a discontinuity, m
+  double edge_hole_probability = 0.35;     ///< chance that a pixel at a discontinuity has no data
   double random_hole_probability = 0.002;  ///< chance that any pixel has no data
-  double min_range = 0.2;          ///< m; nearer is no data
-  double max_range = 6.0;          ///< m; farther is no data
-  bool noise = true;               ///< false: no noise and no holes (blur and quantisation kept)
+  double min_range = 0.2;                  ///< m; nearer is no data
+  double max_range = 6.0;                  ///< m; farther is no data
+  bool noise = true;                       ///< false: no noise and no holes (blur and quantisation kept)
 };
 
 /// @brief The exposure a colour frame was taken with.
@@ -86,7 +87,8 @@ struct ExposureInfo {
 
 /// @throws InvalidArgument naming the field when a colour sensor parameter is unusable.
 inline void validate_color_sensor(const ColorSensorParams& p) {
-  STACKPICK_CHECK(std::isfinite(p.exposure_time_s) && p.exposure_time_s > 0, "color.exposure_time_s", "must be positive");
+  STACKPICK_CHECK(std::isfinite(p.exposure_time_s) && p.exposure_time_s > 0, "color.exposure_time_s",
+                  "must be positive");
   STACKPICK_CHECK(std::isfinite(p.gain) && p.gain > 0, "color.gain", "must be positive");
   STACKPICK_CHECK(std::isfinite(p.auto_target) && p.auto_target > 0 && p.auto_target < 1, "color.auto_target",
                   "must be in (0, 1)");
@@ -95,15 +97,15 @@ inline void validate_color_sensor(const ColorSensorParams& p) {
   STACKPICK_CHECK(std::isfinite(p.max_gain) && p.max_gain >= 1, "color.max_gain", "must be >= 1");
   STACKPICK_CHECK(std::isfinite(p.electrons_per_lux_second) && p.electrons_per_lux_second > 0,
                   "color.electrons_per_lux_second", "must be positive");
-  STACKPICK_CHECK(std::isfinite(p.full_well_electrons) && p.full_well_electrons > 0, "color.full_well_electrons",
-                  "must be positive");
-  STACKPICK_CHECK(std::isfinite(p.read_noise_electrons) && p.read_noise_electrons >= 0, "color.read_noise_electrons",
-                  "must be >= 0");
+  STACKPICK_CHECK(std::isfinite(p.full_well_electrons) && p.full_well_electrons > 0,
+                  "color.full_well_electrons", "must be positive");
+  STACKPICK_CHECK(std::isfinite(p.read_noise_electrons) && p.read_noise_electrons >= 0,
+                  "color.read_noise_electrons", "must be >= 0");
   STACKPICK_CHECK(std::isfinite(p.gamma) && p.gamma >= 1 && p.gamma <= 4, "color.gamma", "must be in [1, 4]");
   STACKPICK_CHECK(std::isfinite(p.optical_blur_px) && p.optical_blur_px >= 0 && p.optical_blur_px <= 10,
                   "color.optical_blur_px", "must be in [0, 10]");
-  STACKPICK_CHECK(p.edge_samples_per_axis >= 1 && p.edge_samples_per_axis <= 16, "color.edge_samples_per_axis",
-                  "must be in [1, 16]");
+  STACKPICK_CHECK(p.edge_samples_per_axis >= 1 && p.edge_samples_per_axis <= 16,
+                  "color.edge_samples_per_axis", "must be in [1, 16]");
 }
 
 /// @throws InvalidArgument naming the field when a depth sensor parameter is unusable.
@@ -111,18 +113,20 @@ inline void validate_depth_sensor(const DepthSensorParams& p) {
   STACKPICK_CHECK(std::isfinite(p.depth_scale) && p.depth_scale > 0, "depth.depth_scale", "must be positive");
   STACKPICK_CHECK(std::isfinite(p.subpixel) && p.subpixel >= 0, "depth.subpixel", "must be >= 0");
   STACKPICK_CHECK(std::isfinite(p.baseline) && p.baseline > 0, "depth.baseline", "must be positive");
-  STACKPICK_CHECK(p.resolve_window == 1 || p.resolve_window == 3 || p.resolve_window == 5, "depth.resolve_window",
-                  "must be 1, 3 or 5");
-  STACKPICK_CHECK(std::isfinite(p.edge_blur_px) && p.edge_blur_px >= 0 && p.edge_blur_px <= 10, "depth.edge_blur_px",
-                  "must be in [0, 10]");
+  STACKPICK_CHECK(p.resolve_window == 1 || p.resolve_window == 3 || p.resolve_window == 5,
+                  "depth.resolve_window", "must be 1, 3 or 5");
+  STACKPICK_CHECK(std::isfinite(p.edge_blur_px) && p.edge_blur_px >= 0 && p.edge_blur_px <= 10,
+                  "depth.edge_blur_px", "must be in [0, 10]");
   STACKPICK_CHECK(p.edge_hole_probability >= 0 && p.edge_hole_probability <= 1, "depth.edge_hole_probability",
                   "must be in [0, 1]");
-  STACKPICK_CHECK(p.random_hole_probability >= 0 && p.random_hole_probability <= 1, "depth.random_hole_probability",
-                  "must be in [0, 1]");
-  STACKPICK_CHECK(std::isfinite(p.edge_hole_threshold) && p.edge_hole_threshold > 0, "depth.edge_hole_threshold",
-                  "must be positive");
-  STACKPICK_CHECK(p.min_range >= 0 && p.max_range > p.min_range, "depth.max_range", "must exceed min_range >= 0");
-  STACKPICK_CHECK(p.max_range / p.depth_scale < 65535.0, "depth.max_range", "does not fit 16 bits at this depth_scale");
+  STACKPICK_CHECK(p.random_hole_probability >= 0 && p.random_hole_probability <= 1,
+                  "depth.random_hole_probability", "must be in [0, 1]");
+  STACKPICK_CHECK(std::isfinite(p.edge_hole_threshold) && p.edge_hole_threshold > 0,
+                  "depth.edge_hole_threshold", "must be positive");
+  STACKPICK_CHECK(p.min_range >= 0 && p.max_range > p.min_range, "depth.max_range",
+                  "must exceed min_range >= 0");
+  STACKPICK_CHECK(p.max_range / p.depth_scale < 65535.0, "depth.max_range",
+                  "does not fit 16 bits at this depth_scale");
 }
 
 /// @brief The RMS depth error of a stereo sensor at depth z: σ_z = z²·s/(f·B), m.
@@ -137,7 +141,8 @@ namespace detail {
 /// (normalised to exactly unit variance; tails cut at ±3.5σ), four per 64-bit draw.
 class NoiseSource {
  public:
-  explicit NoiseSource(std::uint64_t seed) noexcept : state_(seed * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull) {}
+  explicit NoiseSource(std::uint64_t seed) noexcept
+      : state_(seed * 0xD1B54A32D192ED03ull + 0x8CB92BA72F3D8DD7ull) {}
 
   std::uint64_t next() noexcept {
     std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
@@ -188,7 +193,8 @@ class NoiseSource {
 };
 
 /// The exposure (time, gain) for a frame whose mean linear radiance is @p mean_radiance.
-inline ExposureInfo choose_exposure(const ColorSensorParams& p, double illuminance_lux, double mean_radiance) {
+inline ExposureInfo choose_exposure(const ColorSensorParams& p, double illuminance_lux,
+                                    double mean_radiance) {
   ExposureInfo e;
   const double per_time_gain = std::max(mean_radiance, 1e-6) * illuminance_lux * p.electrons_per_lux_second;
   if (p.exposure == ExposureMode::Fixed) {
@@ -203,7 +209,9 @@ inline ExposureInfo choose_exposure(const ColorSensorParams& p, double illuminan
   return e;
 }
 
-inline float median3(float a, float b, float c) noexcept { return std::max(std::min(a, b), std::min(std::max(a, b), c)); }
+inline float median3(float a, float b, float c) noexcept {
+  return std::max(std::min(a, b), std::min(std::max(a, b), c));
+}
 /// Median of five without branches (vectorises): median3(e, max(min(a,b), min(c,d)), min(max(a,b), max(c,d))).
 inline float median5(float a, float b, float c, float d, float e) noexcept {
   return median3(e, std::max(std::min(a, b), std::min(c, d)), std::min(std::max(a, b), std::max(c, d)));
@@ -235,7 +243,8 @@ inline void separable_median(const cv::Mat& in, cv::Mat& out, int w) {
     for (int k = -r; k <= r; ++k) rows[k + r] = tmp.ptr<float>(std::clamp(y + k, 0, H - 1));
     float* dst = out.ptr<float>(y);
     if (w == 5)
-      for (int x = 0; x < W; ++x) dst[x] = median5(rows[0][x], rows[1][x], rows[3][x], rows[4][x], rows[2][x]);
+      for (int x = 0; x < W; ++x)
+        dst[x] = median5(rows[0][x], rows[1][x], rows[3][x], rows[4][x], rows[2][x]);
     else
       for (int x = 0; x < W; ++x) dst[x] = median3(rows[0][x], rows[1][x], rows[2][x]);
   }
@@ -251,7 +260,8 @@ inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, doubl
   cv::Mat radiance = sharp;
   if (p.optical_blur_px > 0) {
     cv::Mat blurred;
-    cv::GaussianBlur(sharp, blurred, cv::Size(0, 0), p.optical_blur_px, p.optical_blur_px, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(sharp, blurred, cv::Size(0, 0), p.optical_blur_px, p.optical_blur_px,
+                     cv::BORDER_REPLICATE);
     radiance = blurred;
   }
   const cv::Scalar m = cv::mean(radiance);
@@ -264,7 +274,8 @@ inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, doubl
     lut[static_cast<std::size_t>(i)] =
         static_cast<std::uint8_t>(std::lround(255.0 * std::pow(i / 4095.0, 1.0 / p.gamma)));
   lut[4096] = 255;
-  const float e_per_rad = static_cast<float>(illuminance_lux * p.electrons_per_lux_second * info.exposure_time_s);
+  const float e_per_rad =
+      static_cast<float>(illuminance_lux * p.electrons_per_lux_second * info.exposure_time_s);
   const float code_per_e = static_cast<float>(4095.0 * info.gain / p.full_well_electrons);
   const float full_well = static_cast<float>(p.full_well_electrons);
   const float read2 = static_cast<float>(p.read_noise_electrons * p.read_noise_electrons);
@@ -281,13 +292,15 @@ inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, doubl
         ne += std::sqrt(ne + read2) * rng.gaussian();
         ne = std::min(std::max(ne, 0.0f), full_well);
         // ne >= 0: adding 0.5 and truncating rounds half up, cheaper than lround per pixel.
-        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) + 0.5f)];  // NOLINT(bugprone-incorrect-roundings)
+        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) +
+                                  0.5f)];  // NOLINT(bugprone-incorrect-roundings)
       }
     } else {
       for (int i = 0; i < n; ++i) {
         const float ne = std::min(std::max(in[i], 0.0f) * e_per_rad, full_well);
         // ne >= 0: adding 0.5 and truncating rounds half up, cheaper than lround per pixel.
-        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) + 0.5f)];  // NOLINT(bugprone-incorrect-roundings)
+        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) +
+                                  0.5f)];  // NOLINT(bugprone-incorrect-roundings)
       }
     }
   }
@@ -324,7 +337,8 @@ inline void sense_depth(const cv::Mat& ideal, const DepthSensorParams& p, double
   const float inv_scale = static_cast<float>(1.0 / p.depth_scale);
   const float zmin = static_cast<float>(p.min_range), zmax = static_cast<float>(p.max_range);
   const float step = static_cast<float>(p.edge_hole_threshold);
-  const double edge_p24 = p.edge_hole_probability * 16777216.0, rand_p24 = p.random_hole_probability * 16777216.0;
+  const double edge_p24 = p.edge_hole_probability * 16777216.0,
+               rand_p24 = p.random_hole_probability * 16777216.0;
   out.create(ideal.size(), CV_16UC1);
   for (int r = 0; r < ideal.rows; ++r) {
     const float* zi = ideal.ptr<float>(r);

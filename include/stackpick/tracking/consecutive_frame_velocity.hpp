@@ -20,7 +20,6 @@
 
 namespace stackpick {
 
-
 /**
  * @brief Parameters of the thesis's method (ConsecutiveFrameVelocity).
  */
@@ -30,9 +29,9 @@ struct ConsecutiveFrameParams {
   /// Averaging window (s) of the per-frame velocities. The thesis gives no window
   /// (section 6.2.2 plots per-frame values); the tracking tests quote its error over 1 s.
   double window = 1.0;
-  Scalar moving_threshold = Scalar(5);                          ///< as ConveyorEstimatorParams
-  Vector3<Scalar> belt_direction = Vector3<Scalar>::UnitY();    ///< as ConveyorEstimatorParams
-  Vector3<Scalar> belt_normal = Vector3<Scalar>::UnitZ();       ///< as ConveyorEstimatorParams
+  Scalar moving_threshold = Scalar(5);                        ///< as ConveyorEstimatorParams
+  Vector3<Scalar> belt_direction = Vector3<Scalar>::UnitY();  ///< as ConveyorEstimatorParams
+  Vector3<Scalar> belt_normal = Vector3<Scalar>::UnitZ();     ///< as ConveyorEstimatorParams
 };
 STACKPICK_DOUBLE_ALIAS(ConsecutiveFrameParams);
 
@@ -59,7 +58,8 @@ class ConsecutiveFrameVelocity {
 
   /// @throws InvalidArgument naming the offending member of @p params
   explicit ConsecutiveFrameVelocity(const Params& params = Params()) : params_(params) {
-    STACKPICK_CHECK(std::isfinite(params.window) && params.window > 0.0, "params.window", "must be finite and > 0");
+    STACKPICK_CHECK(std::isfinite(params.window) && params.window > 0.0, "params.window",
+                    "must be finite and > 0");
     STACKPICK_CHECK(std::isfinite(params.moving_threshold) && params.moving_threshold > Scalar(0),
                     "params.moving_threshold", "must be finite and > 0");
     detail::validate_belt_frame(params.belt_direction, params.belt_normal);
@@ -92,7 +92,8 @@ class ConsecutiveFrameVelocity {
     }
     prev_count_ = 0;
     for (std::size_t i = 0; i < count; ++i)
-      if (notches[i].confirmed) prev_[prev_count_++] = Prev{notches[i].track_id, notches[i].measurement.world};
+      if (notches[i].confirmed)
+        prev_[prev_count_++] = Prev{notches[i].track_id, notches[i].measurement.world};
     prev_t_ = timestamp;
     has_prev_ = true;
     if (n > 0) {
@@ -129,7 +130,8 @@ class ConsecutiveFrameVelocity {
 
   void publish(double t) noexcept {
     last_.reset();
-    if (size_ > 0 && ring_[(head_ + size_ - 1) % kCapacity].t == t) last_ = ring_[(head_ + size_ - 1) % kCapacity].v;
+    if (size_ > 0 && ring_[(head_ + size_ - 1) % kCapacity].t == t)
+      last_ = ring_[(head_ + size_ - 1) % kCapacity].v;
     Vector3Type mean = Vector3Type::Zero();
     std::size_t n = 0;
     double first = t;
@@ -146,13 +148,15 @@ class ConsecutiveFrameVelocity {
     }
     mean /= Scalar(n);
     Vector3Type var = Vector3Type::Zero();
-    for (std::size_t k = size_ - n; k < size_; ++k) var += (ring_[(head_ + k) % kCapacity].v - mean).array().square().matrix();
+    for (std::size_t k = size_ - n; k < size_; ++k)
+      var += (ring_[(head_ + k) % kCapacity].v - mean).array().square().matrix();
     var /= Scalar(n - 1) * Scalar(n);
     ConveyorVelocity<Scalar> out;
     out.timestamp = t;
     out.span = t - first;
     const Matrix3<Scalar> cov = var.asDiagonal();
-    detail::finish_velocity(out, mean, cov, params_.belt_direction, params_.belt_normal, params_.moving_threshold);
+    detail::finish_velocity(out, mean, cov, params_.belt_direction, params_.belt_normal,
+                            params_.moving_threshold);
     estimate_ = out;
   }
 

@@ -32,7 +32,6 @@
 #include "stackpick/tracking/conveyor_types.hpp"
 #include "stackpick/tracking/notch_tracker.hpp"
 
-
 namespace stackpick {
 
 /**
@@ -79,8 +78,10 @@ class ConveyorEstimator {
 
   /// @throws InvalidArgument for invalid @p params (see validate()).
   explicit ConveyorEstimator(const Params& params = Params())
-      : params_(checked(params)), tracker_(params_.tracker),
-        samples_(kMaxHistories * kHistoryCapacity), scratch_(3 * kMaxHistories * kHistoryCapacity),
+      : params_(checked(params)),
+        tracker_(params_.tracker),
+        samples_(kMaxHistories * kHistoryCapacity),
+        scratch_(3 * kMaxHistories * kHistoryCapacity),
         median_(kMaxHistories * kHistoryCapacity) {}
 
   /**
@@ -183,7 +184,8 @@ class ConveyorEstimator {
       const Scalar spread = n >= 3 ? Scalar(1.4826) * detail::median_in_place(off.data(), n) : Scalar(0);
       const Scalar s_a = std::max(std::sqrt(sigma2 / Scalar(n)), spread);
       p.position[a] = h->ref[a] + med + ve.velocity[a] * dt;
-      p.sigma[a] = std::sqrt(detail::square(Scalar(1.2533) * s_a) / Scalar(n) + bias2[a] + dt * dt * var_v[a]);
+      p.sigma[a] =
+          std::sqrt(detail::square(Scalar(1.2533) * s_a) / Scalar(n) + bias2[a] + dt * dt * var_v[a]);
     }
     p.from_fit = false;
     return p;
@@ -227,7 +229,9 @@ class ConveyorEstimator {
     return p;
   }
 
-  Sample& sample(History& h, std::size_t k) noexcept { return samples_[h.base + (h.head + k) % kHistoryCapacity]; }
+  Sample& sample(History& h, std::size_t k) noexcept {
+    return samples_[h.base + (h.head + k) % kHistoryCapacity];
+  }
   const Sample& sample(const History& h, std::size_t k) const noexcept {
     return samples_[h.base + (h.head + k) % kHistoryCapacity];
   }
@@ -391,7 +395,8 @@ class ConveyorEstimator {
           Sample& s = sample(h, k);
           std::uint8_t mask = 0;
           for (int a = 0; a < 3; ++a)
-            if (scratch_[static_cast<std::size_t>(a) * cap + n] <= limit[a]) mask = static_cast<std::uint8_t>(mask | (1u << a));
+            if (scratch_[static_cast<std::size_t>(a) * cap + n] <= limit[a])
+              mask = static_cast<std::uint8_t>(mask | (1u << a));
           changed = changed || mask != s.inlier;
           s.inlier = mask;
         }
@@ -487,7 +492,8 @@ class ConveyorEstimator {
     const Matrix3<Scalar> cov = (scale2_ / stt_).matrix().asDiagonal();
     detail::finish_velocity(ve, Vector3Type(v_.matrix()), cov, params_.belt_direction, params_.belt_normal,
                             params_.moving_threshold);
-    const Scalar tol = std::max(params_.converged_speed_std, params_.converged_relative_std * std::abs(ve.speed));
+    const Scalar tol =
+        std::max(params_.converged_speed_std, params_.converged_relative_std * std::abs(ve.speed));
     e.converged = ve.span >= params_.min_span && ve.speed_std <= tol;
     if (e.converged && !convergence_time_) convergence_time_ = t - epoch_start_;
     e.convergence_time = convergence_time_;
@@ -500,9 +506,9 @@ class ConveyorEstimator {
   Params params_;
   Tracker tracker_;
   std::array<History, kMaxHistories> hist_{};
-  std::vector<Sample> samples_;   // kMaxHistories rings of kHistoryCapacity, allocated once
-  std::vector<Scalar> scratch_;   // |normalised residuals| per axis, allocated once
-  std::vector<Scalar> median_;    // nth_element workspace, allocated once
+  std::vector<Sample> samples_;  // kMaxHistories rings of kHistoryCapacity, allocated once
+  std::vector<Scalar> scratch_;  // |normalised residuals| per axis, allocated once
+  std::vector<Scalar> median_;   // nth_element workspace, allocated once
   std::optional<Estimate> estimate_;
   std::optional<double> convergence_time_;
   Array3 v_ = Array3::Zero(), stt_ = Array3::Zero(), scale2_ = Array3::Ones(), robust_scale_ = Array3::Ones();

@@ -71,20 +71,20 @@ STACKPICK_DOUBLE_ALIAS(ConveyorVelocity);
 template <typename Scalar_>
 struct ConveyorFitResult {
   using Scalar = Scalar_;
-  ConveyorVelocity<Scalar> velocity;   ///< the estimate
+  ConveyorVelocity<Scalar> velocity;  ///< the estimate
   /// speed_std ≤ max(converged_speed_std, converged_relative_std·|speed|) and the data
   /// span at least min_span: the current state, re-evaluated every frame.
   bool converged = false;
   /// Seconds from the start of the estimate (first frame with notches, or the last
   /// detected speed change, or reset()) to the first frame that was converged.
   std::optional<double> convergence_time;
-  double epoch_start = 0.0;          ///< start of the current estimate (s)
-  bool speed_change = false;         ///< a speed change was detected in this frame
-  std::size_t tracks = 0;            ///< tracks in the fit
-  std::size_t rejected_tracks = 0;   ///< confirmed tracks excluded as not moving with the belt
-  std::size_t samples = 0;           ///< samples in the fit (per track, per frame)
-  std::size_t outliers = 0;          ///< of these, rejected on at least one axis
-  int iterations = 0;                ///< robust-fit rounds run in this frame
+  double epoch_start = 0.0;         ///< start of the current estimate (s)
+  bool speed_change = false;        ///< a speed change was detected in this frame
+  std::size_t tracks = 0;           ///< tracks in the fit
+  std::size_t rejected_tracks = 0;  ///< confirmed tracks excluded as not moving with the belt
+  std::size_t samples = 0;          ///< samples in the fit (per track, per frame)
+  std::size_t outliers = 0;         ///< of these, rejected on at least one axis
+  int iterations = 0;               ///< robust-fit rounds run in this frame
 };
 STACKPICK_DOUBLE_ALIAS(ConveyorFitResult);
 
@@ -187,24 +187,25 @@ template <typename Scalar>
 void validate(const ConveyorEstimatorParams<Scalar>& p) {
   validate(p.tracker);
   STACKPICK_CHECK(std::isfinite(p.window) && p.window > 0.0, "params.window", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(p.outlier_threshold) && p.outlier_threshold > Scalar(1), "params.outlier_threshold",
-                  "must be finite and > 1");
+  STACKPICK_CHECK(std::isfinite(p.outlier_threshold) && p.outlier_threshold > Scalar(1),
+                  "params.outlier_threshold", "must be finite and > 1");
   STACKPICK_CHECK(p.max_iterations >= 1, "params.max_iterations", "must be >= 1");
   STACKPICK_CHECK(std::isfinite(p.track_threshold) && p.track_threshold > Scalar(0), "params.track_threshold",
                   "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(p.change_window) && p.change_window > 0.0 && p.change_window < p.window,
                   "params.change_window", "must be finite, > 0 and < window");
-  STACKPICK_CHECK(std::isfinite(p.change_threshold) && p.change_threshold > Scalar(0), "params.change_threshold",
-                  "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(p.change_threshold) && p.change_threshold > Scalar(0),
+                  "params.change_threshold", "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(p.prior_dof) && p.prior_dof >= Scalar(0), "params.prior_dof",
                   "must be finite and >= 0");
   STACKPICK_CHECK(std::isfinite(p.converged_speed_std) && p.converged_speed_std > Scalar(0),
                   "params.converged_speed_std", "must be finite and > 0");
   STACKPICK_CHECK(std::isfinite(p.converged_relative_std) && p.converged_relative_std >= Scalar(0),
                   "params.converged_relative_std", "must be finite and >= 0");
-  STACKPICK_CHECK(std::isfinite(p.min_span) && p.min_span >= 0.0, "params.min_span", "must be finite and >= 0");
-  STACKPICK_CHECK(std::isfinite(p.moving_threshold) && p.moving_threshold > Scalar(0), "params.moving_threshold",
-                  "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(p.min_span) && p.min_span >= 0.0, "params.min_span",
+                  "must be finite and >= 0");
+  STACKPICK_CHECK(std::isfinite(p.moving_threshold) && p.moving_threshold > Scalar(0),
+                  "params.moving_threshold", "must be finite and > 0");
   detail::validate_belt_frame(p.belt_direction, p.belt_normal);
   STACKPICK_CHECK(std::isfinite(p.gate_speed_margin) && p.gate_speed_margin >= Scalar(0),
                   "params.gate_speed_margin", "must be finite and >= 0");

@@ -53,9 +53,9 @@ STACKPICK_DOUBLE_ALIAS(NotchMeasurement);
  */
 template <typename Scalar_>
 struct NotchFrame {
-  double timestamp = 0.0;                                 ///< s, strictly increasing
+  double timestamp = 0.0;                                   ///< s, strictly increasing
   const NotchMeasurement<Scalar_>* measurements = nullptr;  ///< may be null when count == 0
-  std::size_t count = 0;                                  ///< number of measurements
+  std::size_t count = 0;                                    ///< number of measurements
 };
 STACKPICK_DOUBLE_ALIAS(NotchFrame);
 
@@ -80,7 +80,8 @@ inline const char* to_string(TrackingStatus status) noexcept {
     case TrackingStatus::NonFiniteTimestamp: return "frame rejected: non-finite timestamp";
     case TrackingStatus::NonIncreasingTimestamp: return "frame rejected: timestamp does not increase";
     case TrackingStatus::NullMeasurements: return "frame rejected: null measurement pointer with count > 0";
-    case TrackingStatus::TooManyMeasurements: return "frame rejected: more measurements than the tracker's capacity";
+    case TrackingStatus::TooManyMeasurements:
+      return "frame rejected: more measurements than the tracker's capacity";
     case TrackingStatus::NonFiniteMeasurement: return "frame rejected: non-finite notch position";
     case TrackingStatus::InvalidSigma: return "frame rejected: negative or non-finite sigma";
   }
@@ -136,7 +137,8 @@ void validate(const NotchTrackerParams<Scalar>& p) {
                   "must be finite and >= 0");
   STACKPICK_CHECK(p.confirm_hits >= 1, "params.confirm_hits", "must be >= 1");
   STACKPICK_CHECK(p.tentative_max_misses >= 0, "params.tentative_max_misses", "must be >= 0");
-  STACKPICK_CHECK(std::isfinite(p.max_coast) && p.max_coast > 0.0, "params.max_coast", "must be finite and > 0");
+  STACKPICK_CHECK(std::isfinite(p.max_coast) && p.max_coast > 0.0, "params.max_coast",
+                  "must be finite and > 0");
 }
 
 /**
@@ -145,14 +147,14 @@ void validate(const NotchTrackerParams<Scalar>& p) {
 template <typename Scalar_>
 struct NotchTrack {
   using Scalar = Scalar_;
-  std::uint32_t id = 0;                                  ///< stable ID, ≥ 1; 0 marks a free slot
-  TrackState state = TrackState::Tentative;              ///< tentative or confirmed
-  Vector3<Scalar> position = Vector3<Scalar>::Zero();    ///< last measured position (m, W)
-  Vector3<Scalar> sigma = Vector3<Scalar>::Zero();       ///< its per-axis 1σ (defaults applied)
-  double first_seen = 0.0;                               ///< timestamp of the first hit (s)
-  double last_seen = 0.0;                                ///< timestamp of the last hit (s)
-  int hits = 0;                                          ///< frames with a detection
-  int misses = 0;                                        ///< accepted frames since the last hit
+  std::uint32_t id = 0;                                ///< stable ID, ≥ 1; 0 marks a free slot
+  TrackState state = TrackState::Tentative;            ///< tentative or confirmed
+  Vector3<Scalar> position = Vector3<Scalar>::Zero();  ///< last measured position (m, W)
+  Vector3<Scalar> sigma = Vector3<Scalar>::Zero();     ///< its per-axis 1σ (defaults applied)
+  double first_seen = 0.0;                             ///< timestamp of the first hit (s)
+  double last_seen = 0.0;                              ///< timestamp of the last hit (s)
+  int hits = 0;                                        ///< frames with a detection
+  int misses = 0;                                      ///< accepted frames since the last hit
 };
 
 /**
@@ -160,19 +162,19 @@ struct NotchTrack {
  */
 template <typename Scalar_>
 struct TrackedNotch {
-  std::uint32_t track_id = 0;               ///< ID of the track (≥ 1)
-  bool confirmed = false;                   ///< the track is confirmed (after this frame)
-  bool new_track = false;                   ///< the track was started by this measurement
-  NotchMeasurement<Scalar_> measurement;    ///< the measurement, sigma defaults applied
+  std::uint32_t track_id = 0;             ///< ID of the track (≥ 1)
+  bool confirmed = false;                 ///< the track is confirmed (after this frame)
+  bool new_track = false;                 ///< the track was started by this measurement
+  NotchMeasurement<Scalar_> measurement;  ///< the measurement, sigma defaults applied
 };
 
 /// Counts of what the last accepted frame did.
 struct TrackerFrameSummary {
-  std::size_t matched = 0;    ///< measurements given to an existing track
-  std::size_t spawned = 0;    ///< measurements that started a new tentative track
-  std::size_t clutter = 0;    ///< measurements dropped as duplicates of a gated track
-  std::size_t unplaced = 0;   ///< measurements dropped because the table was full
-  std::size_t deleted = 0;    ///< tracks deleted in this frame
+  std::size_t matched = 0;   ///< measurements given to an existing track
+  std::size_t spawned = 0;   ///< measurements that started a new tentative track
+  std::size_t clutter = 0;   ///< measurements dropped as duplicates of a gated track
+  std::size_t unplaced = 0;  ///< measurements dropped because the table was full
+  std::size_t deleted = 0;   ///< tracks deleted in this frame
 };
 
 /**
@@ -317,7 +319,8 @@ class NotchTracker {
       if (slots_[k].id == 0) continue;
       for (std::size_t m = 0; m < frame.count; ++m) {
         const Scalar d2 = (frame.measurements[m].world - pred[k]).squaredNorm();
-        if (d2 <= gate2[k]) pairs_[n_pairs++] = Pair{d2, static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(m)};
+        if (d2 <= gate2[k])
+          pairs_[n_pairs++] = Pair{d2, static_cast<std::uint8_t>(k), static_cast<std::uint8_t>(m)};
       }
     }
     std::sort(pairs_.begin(), pairs_.begin() + static_cast<std::ptrdiff_t>(n_pairs),
@@ -352,7 +355,8 @@ class NotchTracker {
         tr.last_seen = t;
         ++tr.hits;
         tr.misses = 0;
-        if (tr.state == TrackState::Tentative && tr.hits >= params_.confirm_hits) tr.state = TrackState::Confirmed;
+        if (tr.state == TrackState::Tentative && tr.hits >= params_.confirm_hits)
+          tr.state = TrackState::Confirmed;
         ++summary_.matched;
       } else {
         ++tr.misses;

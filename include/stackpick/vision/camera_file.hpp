@@ -98,7 +98,8 @@ inline std::vector<double> read_matrix_node(const cv::FileNode& node, const std:
       if (!rn.isInt() || !cn.isInt()) camera_file_error(path, field, "matrix rows/cols are not integers");
       const long long nr = static_cast<int>(rn), nc = static_cast<int>(cn);
       if (nr < 1 || nc < 1 || nr * nc > kMaxMatrixEntries)
-        camera_file_error(path, field, "matrix size " + std::to_string(nr) + "x" + std::to_string(nc) + " out of range");
+        camera_file_error(path, field,
+                          "matrix size " + std::to_string(nr) + "x" + std::to_string(nc) + " out of range");
       cv::Mat m;
       node >> m;
       if (m.empty() || m.channels() != 1) camera_file_error(path, field, "not a single-channel matrix");
@@ -124,7 +125,8 @@ inline std::vector<double> read_matrix_node(const cv::FileNode& node, const std:
         if (!d.isInt()) camera_file_error(path, field, std::string("matrix '") + key + "' is not an integer");
         const int v = static_cast<int>(d);
         if (v < 0 || v > kMaxMatrixEntries)
-          camera_file_error(path, field, std::string("matrix '") + key + "' out of range: " + std::to_string(v));
+          camera_file_error(path, field,
+                            std::string("matrix '") + key + "' out of range: " + std::to_string(v));
         (key[0] == 'r' ? rows : cols) = v;
       }
     }
@@ -190,7 +192,8 @@ inline CameraIntrinsicsd read_intrinsics(const cv::FileNode& root, const std::st
   int rows = 0, cols = 0;
   const std::vector<double> K = read_matrix_node(root[kname], path, kname, rows, cols);
   if (!((rows == 3 && cols == 3) || (rows == 1 && cols == 9)))
-    camera_file_error(path, kname, "must be 3x3 (got " + std::to_string(rows) + "x" + std::to_string(cols) + ")");
+    camera_file_error(path, kname,
+                      "must be 3x3 (got " + std::to_string(rows) + "x" + std::to_string(cols) + ")");
   for (const double v : K)
     if (!std::isfinite(v)) camera_file_error(path, kname, "has non-finite entries");
   k.fx = K[0];
@@ -222,9 +225,11 @@ inline CameraIntrinsicsd read_intrinsics(const cv::FileNode& root, const std::st
     return k;
   }
   const std::vector<double> D = read_matrix_node(dnode, path, dname, rows, cols);
-  if (!(rows == 1 || cols == 1) || !(D.size() == 4 || D.size() == 5 || (D.empty() && k.model == DistortionModel::None)))
-    camera_file_error(path, dname,
-                      "must be 1x4, 1x5, 4x1 or 5x1 (got " + std::to_string(rows) + "x" + std::to_string(cols) + ")");
+  if (!(rows == 1 || cols == 1) ||
+      !(D.size() == 4 || D.size() == 5 || (D.empty() && k.model == DistortionModel::None)))
+    camera_file_error(
+        path, dname,
+        "must be 1x4, 1x5, 4x1 or 5x1 (got " + std::to_string(rows) + "x" + std::to_string(cols) + ")");
   for (std::size_t i = 0; i < D.size(); ++i) {
     if (!std::isfinite(D[i])) camera_file_error(path, dname, "has non-finite entries");
     k.coeffs[i] = D[i];
@@ -241,7 +246,8 @@ inline Posed read_pose(const cv::FileNode& root, const std::string& key, const s
   int rows = 0, cols = 0;
   const std::vector<double> v = read_matrix_node(root[key], path, key, rows, cols);
   if (!((rows == 4 && cols == 4) || (rows == 1 && cols == 16)))
-    camera_file_error(path, key, "must be 4x4 (got " + std::to_string(rows) + "x" + std::to_string(cols) + ")");
+    camera_file_error(path, key,
+                      "must be 4x4 (got " + std::to_string(rows) + "x" + std::to_string(cols) + ")");
   Matrix4<double> M;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) M(r, c) = v[static_cast<std::size_t>(4 * r + c)];
@@ -312,8 +318,12 @@ inline CameraFile load_camera_file(const std::string& path) {
 
   out.world_T_camera = detail::read_pose(root, "world_T_camera", path);
 
-  const char* depth_keys[] = {"depth_image_width", "depth_image_height", "depth_camera_matrix",
-                              "depth_distortion_model", "depth_distortion_coefficients", "color_T_depth"};
+  const char* depth_keys[] = {"depth_image_width",
+                              "depth_image_height",
+                              "depth_camera_matrix",
+                              "depth_distortion_model",
+                              "depth_distortion_coefficients",
+                              "color_T_depth"};
   bool any_depth = false;
   for (const char* key : depth_keys) any_depth = any_depth || !root[key].isNone();
   if (any_depth) {
@@ -345,10 +355,12 @@ inline void save_camera_file(const std::string& path, const CameraFile& camera) 
       detail::camera_file_error(path, prefix + e.argument(), what.substr(e.argument().size() + 2));
     }
     if (k.model == DistortionModel::KannalaBrandt && k.coeffs[4] != 0.0)
-      detail::camera_file_error(path, prefix + "distortion_coefficients", "kannala_brandt has 4 coefficients");
+      detail::camera_file_error(path, prefix + "distortion_coefficients",
+                                "kannala_brandt has 4 coefficients");
     if (k.model == DistortionModel::None)
       for (const double c : k.coeffs)
-        if (c != 0.0) detail::camera_file_error(path, prefix + "distortion_coefficients", "must be zero for none");
+        if (c != 0.0)
+          detail::camera_file_error(path, prefix + "distortion_coefficients", "must be zero for none");
   };
   check_intrinsics(camera.intrinsics, "");
   if (!(std::isfinite(camera.depth_scale) && camera.depth_scale > 0.0))
@@ -366,7 +378,8 @@ inline void save_camera_file(const std::string& path, const CameraFile& camera) 
 
   cv::FileStorage fs;
   try {
-    const int flags = cv::FileStorage::WRITE | (json ? cv::FileStorage::FORMAT_JSON : cv::FileStorage::FORMAT_YAML);
+    const int flags =
+        cv::FileStorage::WRITE | (json ? cv::FileStorage::FORMAT_JSON : cv::FileStorage::FORMAT_YAML);
     if (!fs.open(path, flags)) throw InvalidArgument(path, "cannot open the file for writing");
     detail::write_intrinsics(fs, "", camera.intrinsics);
     fs << "depth_scale" << camera.depth_scale;

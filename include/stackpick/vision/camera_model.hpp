@@ -72,7 +72,8 @@ inline std::optional<DistortionModel> distortion_model_from_string(const std::st
   if (name == "none" || name.empty()) return DistortionModel::None;
   if (name == "plumb_bob" || name == "brown_conrady") return DistortionModel::PlumbBob;
   if (name == "inverse_brown_conrady") return DistortionModel::InverseBrownConrady;
-  if (name == "kannala_brandt" || name == "equidistant" || name == "fisheye") return DistortionModel::KannalaBrandt;
+  if (name == "kannala_brandt" || name == "equidistant" || name == "fisheye")
+    return DistortionModel::KannalaBrandt;
   return std::nullopt;
 }
 
@@ -84,12 +85,12 @@ inline std::optional<DistortionModel> distortion_model_from_string(const std::st
 template <typename Scalar_ = double>
 struct CameraIntrinsics {
   using Scalar = Scalar_;
-  int width = 1280;    ///< image width, pixels
-  int height = 720;    ///< image height, pixels
-  Scalar fx = 640;     ///< focal length along u, pixels
-  Scalar fy = 640;     ///< focal length along v, pixels
-  Scalar cx = 640;     ///< principal point u, pixels
-  Scalar cy = 360;     ///< principal point v, pixels
+  int width = 1280;                               ///< image width, pixels
+  int height = 720;                               ///< image height, pixels
+  Scalar fx = 640;                                ///< focal length along u, pixels
+  Scalar fy = 640;                                ///< focal length along v, pixels
+  Scalar cx = 640;                                ///< principal point u, pixels
+  Scalar cy = 360;                                ///< principal point v, pixels
   DistortionModel model = DistortionModel::None;  ///< lens model
   /// PlumbBob / InverseBrownConrady: (k1, k2, p1, p2, k3); KannalaBrandt: (k1, k2, k3, k4, unused).
   std::array<Scalar, 5> coeffs{};
@@ -116,7 +117,8 @@ namespace detail {
 
 /// Brown–Conrady polynomial d = B(x) in OpenCV's term order, and its Jacobian ∂d/∂x.
 template <typename Scalar>
-Eigen::Matrix<Scalar, 2, 1> brown_conrady(const std::array<Scalar, 5>& c, const Eigen::Matrix<Scalar, 2, 1>& p,
+Eigen::Matrix<Scalar, 2, 1> brown_conrady(const std::array<Scalar, 5>& c,
+                                          const Eigen::Matrix<Scalar, 2, 1>& p,
                                           Eigen::Matrix<Scalar, 2, 2>* J = nullptr) noexcept {
   const Scalar x = p.x(), y = p.y();
   const Scalar k1 = c[0], k2 = c[1], p1 = c[2], p2 = c[3], k3 = c[4];
@@ -138,7 +140,8 @@ Eigen::Matrix<Scalar, 2, 1> brown_conrady(const std::array<Scalar, 5>& c, const 
 /// librealsense's "modified" Brown–Conrady (tangential terms on the radially distorted
 /// point, r² of the undistorted one), d = M(x), and its Jacobian ∂d/∂x.
 template <typename Scalar>
-Eigen::Matrix<Scalar, 2, 1> modified_brown_conrady(const std::array<Scalar, 5>& c, const Eigen::Matrix<Scalar, 2, 1>& p,
+Eigen::Matrix<Scalar, 2, 1> modified_brown_conrady(const std::array<Scalar, 5>& c,
+                                                   const Eigen::Matrix<Scalar, 2, 1>& p,
                                                    Eigen::Matrix<Scalar, 2, 2>* J = nullptr) noexcept {
   const Scalar x = p.x(), y = p.y();
   const Scalar k1 = c[0], k2 = c[1], p1 = c[2], p2 = c[3], k3 = c[4];
@@ -165,8 +168,8 @@ Eigen::Matrix<Scalar, 2, 1> modified_brown_conrady(const std::array<Scalar, 5>& 
 /// positive (det > 0 and trace > 0): for a radial map they are f and d(r f)/dr, and a
 /// determinant test alone passes where both have turned negative.
 template <typename Scalar, typename Map>
-std::optional<Eigen::Matrix<Scalar, 2, 1>> newton_inverse_2d(const Map& map,
-                                                             const Eigen::Matrix<Scalar, 2, 1>& target) noexcept {
+std::optional<Eigen::Matrix<Scalar, 2, 1>> newton_inverse_2d(
+    const Map& map, const Eigen::Matrix<Scalar, 2, 1>& target) noexcept {
   using V2 = Eigen::Matrix<Scalar, 2, 1>;
   using M2 = Eigen::Matrix<Scalar, 2, 2>;
   const Scalar tol = std::is_same<Scalar, float>::value ? Scalar(1e-6) : Scalar(1e-14);
@@ -182,7 +185,8 @@ std::optional<Eigen::Matrix<Scalar, 2, 1>> newton_inverse_2d(const Map& map,
     if (step.norm() <= tol * (Scalar(1) + x.norm())) {
       M2 Jf;
       const V2 rf = map(x, &Jf) - target;
-      if (rf.norm() <= Scalar(10) * tol * (Scalar(1) + target.norm()) && Jf.determinant() > Scalar(1e-6) && Jf.trace() > Scalar(0))
+      if (rf.norm() <= Scalar(10) * tol * (Scalar(1) + target.norm()) && Jf.determinant() > Scalar(1e-6) &&
+          Jf.trace() > Scalar(0))
         return x;
       return std::nullopt;
     }
@@ -192,17 +196,17 @@ std::optional<Eigen::Matrix<Scalar, 2, 1>> newton_inverse_2d(const Map& map,
 
 /// Solves brown_conrady(x) = target (OpenCV's undistortion, but convergence-checked).
 template <typename Scalar>
-std::optional<Eigen::Matrix<Scalar, 2, 1>> brown_conrady_inverse(const std::array<Scalar, 5>& c,
-                                                                 const Eigen::Matrix<Scalar, 2, 1>& target) noexcept {
-  return newton_inverse_2d<Scalar>(
-      [&c](const Eigen::Matrix<Scalar, 2, 1>& p, Eigen::Matrix<Scalar, 2, 2>* J) { return brown_conrady(c, p, J); },
-      target);
+std::optional<Eigen::Matrix<Scalar, 2, 1>> brown_conrady_inverse(
+    const std::array<Scalar, 5>& c, const Eigen::Matrix<Scalar, 2, 1>& target) noexcept {
+  return newton_inverse_2d<Scalar>([&c](const Eigen::Matrix<Scalar, 2, 1>& p,
+                                        Eigen::Matrix<Scalar, 2, 2>* J) { return brown_conrady(c, p, J); },
+                                   target);
 }
 
 /// Solves modified_brown_conrady(x) = target (librealsense's deprojection, convergence-checked).
 template <typename Scalar>
-std::optional<Eigen::Matrix<Scalar, 2, 1>> modified_brown_conrady_inverse(const std::array<Scalar, 5>& c,
-                                                                          const Eigen::Matrix<Scalar, 2, 1>& target) noexcept {
+std::optional<Eigen::Matrix<Scalar, 2, 1>> modified_brown_conrady_inverse(
+    const std::array<Scalar, 5>& c, const Eigen::Matrix<Scalar, 2, 1>& target) noexcept {
   return newton_inverse_2d<Scalar>(
       [&c](const Eigen::Matrix<Scalar, 2, 1>& p, Eigen::Matrix<Scalar, 2, 2>* J) {
         return modified_brown_conrady(c, p, J);
@@ -214,18 +218,22 @@ std::optional<Eigen::Matrix<Scalar, 2, 1>> modified_brown_conrady_inverse(const 
 /// fold two rays land on one pixel and the inverse would return the other one.
 template <typename Scalar>
 std::optional<Eigen::Matrix<Scalar, 2, 1>> unfolded(const Eigen::Matrix<Scalar, 2, 1>& d,
-                                                   const Eigen::Matrix<Scalar, 2, 2>& J) noexcept {
-  if (!(J.determinant() > Scalar(1e-6)) || !(J.trace() > Scalar(0)) || !detail::all_finite(d)) return std::nullopt;
+                                                    const Eigen::Matrix<Scalar, 2, 2>& J) noexcept {
+  if (!(J.determinant() > Scalar(1e-6)) || !(J.trace() > Scalar(0)) || !detail::all_finite(d))
+    return std::nullopt;
   return d;
 }
 
 /// Kannala–Brandt θ_d(θ) and its derivative.
 template <typename Scalar>
-Scalar kannala_brandt_theta_d(const std::array<Scalar, 5>& c, Scalar th, Scalar* derivative = nullptr) noexcept {
+Scalar kannala_brandt_theta_d(const std::array<Scalar, 5>& c, Scalar th,
+                              Scalar* derivative = nullptr) noexcept {
   const Scalar t2 = th * th;
   const Scalar poly = Scalar(1) + t2 * (c[0] + t2 * (c[1] + t2 * (c[2] + t2 * c[3])));
   if (derivative)
-    *derivative = Scalar(1) + t2 * (Scalar(3) * c[0] + t2 * (Scalar(5) * c[1] + t2 * (Scalar(7) * c[2] + t2 * Scalar(9) * c[3])));
+    *derivative =
+        Scalar(1) +
+        t2 * (Scalar(3) * c[0] + t2 * (Scalar(5) * c[1] + t2 * (Scalar(7) * c[2] + t2 * Scalar(9) * c[3])));
   return th * poly;
 }
 
@@ -249,8 +257,10 @@ class CameraModel {
   explicit CameraModel(const CameraIntrinsics<Scalar>& intrinsics = {}) : k_(intrinsics) {
     STACKPICK_CHECK(k_.width > 0, "intrinsics.width", "must be positive");
     STACKPICK_CHECK(k_.height > 0, "intrinsics.height", "must be positive");
-    STACKPICK_CHECK(std::isfinite(k_.fx) && k_.fx > Scalar(0), "intrinsics.fx", "must be finite and positive");
-    STACKPICK_CHECK(std::isfinite(k_.fy) && k_.fy > Scalar(0), "intrinsics.fy", "must be finite and positive");
+    STACKPICK_CHECK(std::isfinite(k_.fx) && k_.fx > Scalar(0), "intrinsics.fx",
+                    "must be finite and positive");
+    STACKPICK_CHECK(std::isfinite(k_.fy) && k_.fy > Scalar(0), "intrinsics.fy",
+                    "must be finite and positive");
     STACKPICK_CHECK(std::isfinite(k_.cx), "intrinsics.cx", "must be finite");
     STACKPICK_CHECK(std::isfinite(k_.cy), "intrinsics.cy", "must be finite");
     for (const Scalar c : k_.coeffs) STACKPICK_CHECK(std::isfinite(c), "intrinsics.coeffs", "must be finite");
@@ -295,7 +305,8 @@ class CameraModel {
     switch (k_.model) {
       case DistortionModel::None: return distorted;
       case DistortionModel::PlumbBob: return detail::brown_conrady_inverse(k_.coeffs, distorted);
-      case DistortionModel::InverseBrownConrady: return detail::modified_brown_conrady_inverse(k_.coeffs, distorted);
+      case DistortionModel::InverseBrownConrady:
+        return detail::modified_brown_conrady_inverse(k_.coeffs, distorted);
       case DistortionModel::KannalaBrandt: {
         const Scalar rd = distorted.norm();
         if (rd < Scalar(1e-12)) return distorted;
@@ -357,8 +368,8 @@ class CameraModel {
 
   /// True when the pixel lies on the image: u ∈ [−0.5, width − 0.5), v likewise.
   bool in_image(const Vector2Type& pixel) const noexcept {
-    return pixel.x() >= Scalar(-0.5) && pixel.y() >= Scalar(-0.5) && pixel.x() < Scalar(k_.width) - Scalar(0.5) &&
-           pixel.y() < Scalar(k_.height) - Scalar(0.5);
+    return pixel.x() >= Scalar(-0.5) && pixel.y() >= Scalar(-0.5) &&
+           pixel.x() < Scalar(k_.width) - Scalar(0.5) && pixel.y() < Scalar(k_.height) - Scalar(0.5);
   }
 
  private:

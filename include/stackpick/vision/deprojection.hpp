@@ -76,12 +76,12 @@ struct DeprojectionParams {
   using Scalar = Scalar_;
   DepthStrategy strategy = DepthStrategy::PlaneFit;  ///< measured best (docs/vision-geometry.md)
   int median_half_window = 3;                        ///< WindowMedian: h, window (2h+1)² = 7×7 px
-  int plane_max_points = 4096;                       ///< PlaneFit: box pixels used at most (evenly subsampled)
-  int plane_box_margin = 3;                          ///< PlaneFit: px dropped at each box side (blurred edges)
-  Scalar min_depth = Scalar(0.1);                    ///< shorter readings are invalid, m (D455 minimum ≈ 0.4)
-  Scalar max_depth = Scalar(10.0);                   ///< longer readings are invalid, m
-  PlaneFitParams<Scalar> plane{};                    ///< PlaneFit thresholds
-  StereoNoiseModel<Scalar> noise{};                  ///< depth noise for the reported σ
+  int plane_max_points = 4096;       ///< PlaneFit: box pixels used at most (evenly subsampled)
+  int plane_box_margin = 3;          ///< PlaneFit: px dropped at each box side (blurred edges)
+  Scalar min_depth = Scalar(0.1);    ///< shorter readings are invalid, m (D455 minimum ≈ 0.4)
+  Scalar max_depth = Scalar(10.0);   ///< longer readings are invalid, m
+  PlaneFitParams<Scalar> plane{};    ///< PlaneFit thresholds
+  StereoNoiseModel<Scalar> noise{};  ///< depth noise for the reported σ
 };
 
 STACKPICK_DOUBLE_ALIAS(DeprojectionParams);
@@ -93,10 +93,10 @@ struct DeprojectedPoint {
   Vector3<Scalar> camera = Vector3<Scalar>::Zero();  ///< point in the camera frame, m
   Vector3<Scalar> world = Vector3<Scalar>::Zero();   ///< point in the world frame W, m
   Scalar depth = 0;                                  ///< camera-frame z used, m
-  Scalar depth_sigma = 0;                            ///< σ of that depth, m (sensor model, or the fitted plane's)
+  Scalar depth_sigma = 0;  ///< σ of that depth, m (sensor model, or the fitted plane's)
   Matrix3<Scalar> world_covariance = Matrix3<Scalar>::Zero();  ///< first-order covariance in W, m²
   Vector3<Scalar> world_sigma = Vector3<Scalar>::Zero();       ///< √diag(world_covariance), m
-  int support = 0;                                   ///< depth pixels that determined the depth
+  int support = 0;                                             ///< depth pixels that determined the depth
 };
 
 STACKPICK_DOUBLE_ALIAS(DeprojectedPoint);
@@ -111,13 +111,15 @@ STACKPICK_DOUBLE_ALIAS(DeprojectedPoint);
 inline void validate_depth_image(const cv::Mat& depth, int width, int height, const std::string& name) {
   if (depth.empty()) throw InvalidArgument(name, "depth image is empty");
   if (depth.depth() == CV_8U || depth.depth() == CV_8S)
-    throw InvalidArgument(name, "depth image is 8-bit; expected 16-bit single-channel (CV_16UC1) depth units");
+    throw InvalidArgument(name,
+                          "depth image is 8-bit; expected 16-bit single-channel (CV_16UC1) depth units");
   if (depth.type() != CV_16UC1)
     throw InvalidArgument(name, "depth image must be 16-bit single-channel (CV_16UC1), got type " +
                                     std::to_string(depth.type()));
   if (depth.cols != width || depth.rows != height)
-    throw InvalidArgument(name, "depth image is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
-                                    ", expected " + std::to_string(width) + "x" + std::to_string(height));
+    throw InvalidArgument(name, "depth image is " + std::to_string(depth.cols) + "x" +
+                                    std::to_string(depth.rows) + ", expected " + std::to_string(width) + "x" +
+                                    std::to_string(height));
 }
 
 /**
@@ -143,7 +145,8 @@ class Deprojector {
               const DeprojectionParams<Scalar>& params = {})
       : cam_(camera), T_(world_T_camera), scale_(depth_scale), p_(params) {
     validate_pose(T_, "world_T_camera");
-    STACKPICK_CHECK(std::isfinite(depth_scale) && depth_scale > Scalar(0), "depth_scale", "must be finite and positive");
+    STACKPICK_CHECK(std::isfinite(depth_scale) && depth_scale > Scalar(0), "depth_scale",
+                    "must be finite and positive");
     STACKPICK_CHECK(p_.median_half_window >= 0 && p_.median_half_window <= 15, "params.median_half_window",
                     "must be in [0, 15]");
     STACKPICK_CHECK(p_.plane_max_points >= 3, "params.plane_max_points", "must be at least 3");
@@ -162,7 +165,8 @@ class Deprojector {
       for (int u = 0; u < w; ++u) {
         const auto ray = cam_.pixel_to_ray(Vector2Type(Scalar(u), Scalar(v)));
         if (!ray) continue;
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        const std::size_t i =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
         const Vector3Type d = R * *ray;
         rays_[3 * i + 0] = static_cast<float>(d.x());
         rays_[3 * i + 1] = static_cast<float>(d.y());
@@ -178,14 +182,14 @@ class Deprojector {
   /// @brief A deprojector for the colour stream of a camera file (depth aligned to colour).
   static Deprojector from_camera_file(const CameraFile& file, const DeprojectionParams<Scalar>& params = {}) {
     return Deprojector(CameraModel<Scalar>(cast_intrinsics<Scalar>(file.intrinsics)),
-                       Pose<Scalar>(file.world_T_camera.template cast<Scalar>()), static_cast<Scalar>(file.depth_scale),
-                       params);
+                       Pose<Scalar>(file.world_T_camera.template cast<Scalar>()),
+                       static_cast<Scalar>(file.depth_scale), params);
   }
 
-  const CameraModel<Scalar>& camera() const noexcept { return cam_; }            ///< the camera
-  const Pose<Scalar>& world_T_camera() const noexcept { return T_; }             ///< camera → world
-  Scalar depth_scale() const noexcept { return scale_; }                         ///< metres per unit
-  const DeprojectionParams<Scalar>& params() const noexcept { return p_; }       ///< parameters
+  const CameraModel<Scalar>& camera() const noexcept { return cam_; }       ///< the camera
+  const Pose<Scalar>& world_T_camera() const noexcept { return T_; }        ///< camera → world
+  Scalar depth_scale() const noexcept { return scale_; }                    ///< metres per unit
+  const DeprojectionParams<Scalar>& params() const noexcept { return p_; }  ///< parameters
 
   /// @brief Allocates cloud buffers of the camera's size (configuration time):
   /// @p points CV_32FC3 (world x, y, z in metres), @p valid CV_8UC1.
@@ -204,11 +208,12 @@ class Deprojector {
    * @param[out] count  number of valid points (optional)
    * @return Ok, or BadImage for wrongly typed or sized buffers (nothing written then).
    */
-  DeprojectionStatus world_cloud(const cv::Mat& depth, cv::Mat& points, cv::Mat& valid, int* count = nullptr) const
-      noexcept {
+  DeprojectionStatus world_cloud(const cv::Mat& depth, cv::Mat& points, cv::Mat& valid,
+                                 int* count = nullptr) const noexcept {
     const int w = cam_.width(), h = cam_.height();
     if (depth.type() != CV_16UC1 || depth.cols != w || depth.rows != h) return DeprojectionStatus::BadImage;
-    if (points.type() != CV_32FC3 || points.cols != w || points.rows != h) return DeprojectionStatus::BadImage;
+    if (points.type() != CV_32FC3 || points.cols != w || points.rows != h)
+      return DeprojectionStatus::BadImage;
     if (valid.type() != CV_8UC1 || valid.cols != w || valid.rows != h) return DeprojectionStatus::BadImage;
     const float s = static_cast<float>(scale_);
     const float tx = static_cast<float>(T_.translation().x()), ty = static_cast<float>(T_.translation().y()),
@@ -241,8 +246,8 @@ class Deprojector {
    * @brief Deprojects a pixel at a known depth (camera-frame z, m), with the sensor model's σ.
    * @return Ok, OutsideLens, or NoDepth for a depth outside [min_depth, max_depth].
    */
-  DeprojectionStatus deproject_at_depth(const Vector2Type& pixel, Scalar depth, DeprojectedPoint<Scalar>& out) const
-      noexcept {
+  DeprojectionStatus deproject_at_depth(const Vector2Type& pixel, Scalar depth,
+                                        DeprojectedPoint<Scalar>& out) const noexcept {
     if (!(depth >= p_.min_depth && depth <= p_.max_depth)) return DeprojectionStatus::NoDepth;
     return finish(pixel, depth, depth_sigma(p_.noise, depth), 1, out);
   }
@@ -309,7 +314,8 @@ class Deprojector {
    * @param[out] result the fit (status Ok on success)
    * @return Ok, NoRegion, OutsideImage, BadImage, NoDepth (no valid pixel) or PlaneFitFailed.
    */
-  DeprojectionStatus fit_region_plane(const cv::Mat& depth, const cv::Rect& box, PlaneFitResult<Scalar>& result) noexcept {
+  DeprojectionStatus fit_region_plane(const cv::Mat& depth, const cv::Rect& box,
+                                      PlaneFitResult<Scalar>& result) noexcept {
     const int w = cam_.width(), h = cam_.height();
     if (depth.type() != CV_16UC1 || depth.cols != w || depth.rows != h) return DeprojectionStatus::BadImage;
     if (box.width <= 0 || box.height <= 0) return DeprojectionStatus::NoRegion;
@@ -318,15 +324,18 @@ class Deprojector {
     const int u1 = std::min(w, box.x + box.width - m), v1 = std::min(h, box.y + box.height - m);
     if (u1 <= u0 || v1 <= v0) return DeprojectionStatus::OutsideImage;
     const double area = double(u1 - u0) * double(v1 - v0);
-    const int stride = std::max(1, static_cast<int>(std::ceil(std::sqrt(area / double(p_.plane_max_points)))));
+    const int stride =
+        std::max(1, static_cast<int>(std::ceil(std::sqrt(area / double(p_.plane_max_points)))));
     std::size_t n = 0;
     const Vector3Type t = T_.translation();
     for (int v = v0; v < v1 && n < plane_pts_.size(); v += stride) {
       for (int u = u0; u < u1 && n < plane_pts_.size(); u += stride) {
         const Scalar z = read(depth, u, v);
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
+        const std::size_t i =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + static_cast<std::size_t>(u);
         if (!valid_depth(z) || !lens_ok_[i]) continue;
-        plane_pts_[n++] = t + z * Vector3Type(Scalar(rays_[3 * i]), Scalar(rays_[3 * i + 1]), Scalar(rays_[3 * i + 2]));
+        plane_pts_[n++] =
+            t + z * Vector3Type(Scalar(rays_[3 * i]), Scalar(rays_[3 * i + 1]), Scalar(rays_[3 * i + 2]));
       }
     }
     if (n == 0) return DeprojectionStatus::NoDepth;
@@ -369,8 +378,8 @@ class Deprojector {
     out.world = T_ * out.camera;
     out.depth = z;
     out.depth_sigma = sigma_z;
-    const Matrix3<Scalar> C =
-        point_covariance<Scalar>(*ray, z, sigma_z, p_.noise.pixel_sigma, cam_.intrinsics().fx, cam_.intrinsics().fy);
+    const Matrix3<Scalar> C = point_covariance<Scalar>(*ray, z, sigma_z, p_.noise.pixel_sigma,
+                                                       cam_.intrinsics().fx, cam_.intrinsics().fy);
     out.world_covariance = T_.linear() * C * T_.linear().transpose();
     out.world_sigma = axis_sigmas(out.world_covariance);
     out.support = support;
@@ -381,10 +390,10 @@ class Deprojector {
   Pose<Scalar> T_;
   Scalar scale_;
   DeprojectionParams<Scalar> p_;
-  std::vector<float> rays_;              // world-rotated undistorted rays R·(x', y', 1), 3 per pixel
-  std::vector<std::uint8_t> lens_ok_;    // 1 where the lens model inverts the pixel
-  std::vector<Scalar> window_;           // WindowMedian scratch
-  std::vector<Vector3Type> plane_pts_;   // PlaneFit scratch
+  std::vector<float> rays_;             // world-rotated undistorted rays R·(x', y', 1), 3 per pixel
+  std::vector<std::uint8_t> lens_ok_;   // 1 where the lens model inverts the pixel
+  std::vector<Scalar> window_;          // WindowMedian scratch
+  std::vector<Vector3Type> plane_pts_;  // PlaneFit scratch
 };
 
 STACKPICK_DOUBLE_ALIAS(Deprojector);

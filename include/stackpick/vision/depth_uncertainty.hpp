@@ -42,9 +42,12 @@ STACKPICK_DOUBLE_ALIAS(StereoNoiseModel);
 /// @throws InvalidArgument naming the field ("noise.baseline", ...) for non-positive or non-finite values.
 template <typename Scalar>
 void validate_noise_model(const StereoNoiseModel<Scalar>& m) {
-  STACKPICK_CHECK(std::isfinite(m.subpixel) && m.subpixel >= Scalar(0), "noise.subpixel", "must be finite and >= 0");
-  STACKPICK_CHECK(std::isfinite(m.baseline) && m.baseline > Scalar(0), "noise.baseline", "must be finite and positive");
-  STACKPICK_CHECK(std::isfinite(m.focal_px) && m.focal_px > Scalar(0), "noise.focal_px", "must be finite and positive");
+  STACKPICK_CHECK(std::isfinite(m.subpixel) && m.subpixel >= Scalar(0), "noise.subpixel",
+                  "must be finite and >= 0");
+  STACKPICK_CHECK(std::isfinite(m.baseline) && m.baseline > Scalar(0), "noise.baseline",
+                  "must be finite and positive");
+  STACKPICK_CHECK(std::isfinite(m.focal_px) && m.focal_px > Scalar(0), "noise.focal_px",
+                  "must be finite and positive");
   STACKPICK_CHECK(std::isfinite(m.pixel_sigma) && m.pixel_sigma >= Scalar(0), "noise.pixel_sigma",
                   "must be finite and >= 0");
 }
@@ -70,8 +73,8 @@ Scalar depth_sigma(const StereoNoiseModel<Scalar>& m, Scalar depth) noexcept {
  * @return 3×3 covariance in the camera frame, m².
  */
 template <typename Scalar>
-Matrix3<Scalar> point_covariance(const Vector3<Scalar>& ray, Scalar depth, Scalar sigma_z, Scalar sigma_u, Scalar fx,
-                                 Scalar fy) noexcept {
+Matrix3<Scalar> point_covariance(const Vector3<Scalar>& ray, Scalar depth, Scalar sigma_z, Scalar sigma_u,
+                                 Scalar fx, Scalar fy) noexcept {
   Matrix3<Scalar> C = (sigma_z * sigma_z) * (ray * ray.transpose());
   const Scalar sx = depth * sigma_u / fx, sy = depth * sigma_u / fy;
   C(0, 0) += sx * sx;

@@ -26,9 +26,9 @@ namespace stackpick {
  * notches; the data-dependent failures are not errors (no exception, no NaN).
  */
 enum class DetectionStatus : std::uint8_t {
-  Ok,            ///< the frame was analysed; notches may still be empty (none in view)
-  NoEnvelopes,   ///< no surface above the support plane was found in the ROI
-  LowContrast,   ///< envelopes and belt cannot be told apart in colour (too dark, same colour)
+  Ok,                  ///< the frame was analysed; notches may still be empty (none in view)
+  NoEnvelopes,         ///< no surface above the support plane was found in the ROI
+  LowContrast,         ///< envelopes and belt cannot be told apart in colour (too dark, same colour)
   NotchSideOutOfView,  ///< the line's notch-side edge lies outside the image or ROI
   TooManyNotches       ///< more candidates than the capacity: the frame is refused, not truncated
 };
@@ -79,7 +79,8 @@ struct EnvelopeBox {
 template <typename Scalar_ = double>
 struct Notch {
   using Scalar = Scalar_;
-  Eigen::Matrix<Scalar, 2, 1> pixel = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< projection of `camera` (u, v), px
+  Eigen::Matrix<Scalar, 2, 1> pixel =
+      Eigen::Matrix<Scalar, 2, 1>::Zero();           ///< projection of `camera` (u, v), px
   Vector3<Scalar> camera = Vector3<Scalar>::Zero();  ///< notch position in the camera frame (m)
   Vector3<Scalar> world = Vector3<Scalar>::Zero();   ///< notch position in W (m)
   /// Sub-pixel outer (top) edge of the notch strip at the middle of the protruding part (px).
@@ -115,8 +116,8 @@ struct NotchDetection {
   using Scalar = Scalar_;
   DetectionStatus status = DetectionStatus::NoEnvelopes;  ///< see DetectionStatus
   EnvelopeBox<Scalar> envelope_box{};                     ///< valid unless status is NoEnvelopes
-  std::vector<Notch<Scalar>> notches;        ///< most downstream (+y_W) first
-  std::vector<StackDimensions<Scalar>> stacks;  ///< stacks[i] is the stack notch i ends
+  std::vector<Notch<Scalar>> notches;                     ///< most downstream (+y_W) first
+  std::vector<StackDimensions<Scalar>> stacks;            ///< stacks[i] is the stack notch i ends
   /// Pixel box (x, y, w, h) of each stack, as thesis Fig. 4.8 draws them; same order as stacks.
   std::vector<std::array<int, 4>> stack_pixel_boxes;
   /// Image rows the scan used, as (u0, v0, u1, v1) segments (thesis Fig. 4.13), for overlays.

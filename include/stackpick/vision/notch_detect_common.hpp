@@ -33,10 +33,11 @@ namespace stackpick {
  * @brief The parts of the cell the detectors need to know (docs/cell-model.md).
  */
 struct NotchCellGeometry {
-  double envelope_thickness = 0.000775;  ///< along the belt (m): the notch's mid-plane is half of it inside its outer face
-  double notch_offset = 0.015;           ///< l_notch: how far the notch sticks out of the line (m)
-  double min_stack_height = 0.05;        ///< a surface this much above the support counts as stack tops (m)
-  int max_notches = 32;                  ///< capacity of one frame's result
+  double envelope_thickness =
+      0.000775;  ///< along the belt (m): the notch's mid-plane is half of it inside its outer face
+  double notch_offset = 0.015;     ///< l_notch: how far the notch sticks out of the line (m)
+  double min_stack_height = 0.05;  ///< a surface this much above the support counts as stack tops (m)
+  int max_notches = 32;            ///< capacity of one frame's result
 };
 
 namespace detail {
@@ -44,8 +45,9 @@ namespace detail {
 /// Ray of pixel (u, v) intersected with the world plane n·p = offset. Empty when the ray
 /// is parallel to the plane, the plane is behind the camera, or the lens cannot invert it.
 template <typename Scalar>
-std::optional<Vector3<Scalar>> pixel_on_plane(const CameraModel<Scalar>& cam, const Pose<Scalar>& world_T_camera,
-                                              Scalar u, Scalar v, const Vector3<Scalar>& normal, Scalar offset) noexcept {
+std::optional<Vector3<Scalar>> pixel_on_plane(const CameraModel<Scalar>& cam,
+                                              const Pose<Scalar>& world_T_camera, Scalar u, Scalar v,
+                                              const Vector3<Scalar>& normal, Scalar offset) noexcept {
   const auto ray = cam.pixel_to_ray(Eigen::Matrix<Scalar, 2, 1>(u, v));
   if (!ray) return std::nullopt;
   const Vector3<Scalar> d = world_T_camera.linear() * *ray;
@@ -58,8 +60,9 @@ std::optional<Vector3<Scalar>> pixel_on_plane(const CameraModel<Scalar>& cam, co
 
 /// Ray of pixel (u, v) intersected with the horizontal world plane z = h.
 template <typename Scalar>
-std::optional<Vector3<Scalar>> pixel_on_plane(const CameraModel<Scalar>& cam, const Pose<Scalar>& world_T_camera,
-                                              Scalar u, Scalar v, Scalar h) noexcept {
+std::optional<Vector3<Scalar>> pixel_on_plane(const CameraModel<Scalar>& cam,
+                                              const Pose<Scalar>& world_T_camera, Scalar u, Scalar v,
+                                              Scalar h) noexcept {
   return pixel_on_plane(cam, world_T_camera, u, v, Vector3<Scalar>(Vector3<Scalar>::UnitZ()), h);
 }
 
@@ -138,8 +141,8 @@ std::array<float, 3> median_colour(std::array<std::array<float, N>, 3>& ch, std:
 /// Least-squares line y = a + b x through weighted points with iterative rejection of
 /// points farther than max(min_tol, 3·MAD) from the fit. Returns false with fewer than
 /// min_points inliers. Arrays are scratch (modified: rejected points get weight 0).
-inline bool robust_line_fit(const float* x, const float* y, float* w, int n, int min_points, float min_tol, double& a,
-                            double& b, double& rms, int& used) noexcept {
+inline bool robust_line_fit(const float* x, const float* y, float* w, int n, int min_points, float min_tol,
+                            double& a, double& b, double& rms, int& used) noexcept {
   float resid[1024];
   if (n > 1024) n = 1024;
   for (int iter = 0; iter < 4; ++iter) {
@@ -219,17 +222,22 @@ class DetectionCore {
 
   DetectionCore(const CameraModel<Scalar>& camera, const Pose<Scalar>& world_T_camera, Scalar depth_scale,
                 const cv::Rect& roi, const NotchCellGeometry& cell)
-      : cam_(camera), T_(world_T_camera), depth_scale_(depth_scale), cell_(cell),
+      : cam_(camera),
+        T_(world_T_camera),
+        depth_scale_(depth_scale),
+        cell_(cell),
         deproj_(camera, world_T_camera, depth_scale, plane_params()) {
     validate_pose(T_, "world_T_camera");
-    STACKPICK_CHECK(std::isfinite(depth_scale) && depth_scale > Scalar(0), "depth_scale", "must be finite and positive");
-    STACKPICK_CHECK(std::isfinite(cell.envelope_thickness) && cell.envelope_thickness >= 0, "cell.envelope_thickness",
-                    "must be finite and non-negative");
+    STACKPICK_CHECK(std::isfinite(depth_scale) && depth_scale > Scalar(0), "depth_scale",
+                    "must be finite and positive");
+    STACKPICK_CHECK(std::isfinite(cell.envelope_thickness) && cell.envelope_thickness >= 0,
+                    "cell.envelope_thickness", "must be finite and non-negative");
     STACKPICK_CHECK(std::isfinite(cell.notch_offset) && cell.notch_offset > 0, "cell.notch_offset",
                     "must be finite and positive");
-    STACKPICK_CHECK(std::isfinite(cell.min_stack_height) && cell.min_stack_height > 0, "cell.min_stack_height",
-                    "must be finite and positive");
-    STACKPICK_CHECK(cell.max_notches > 0 && cell.max_notches <= 1000, "cell.max_notches", "must be in 1..1000");
+    STACKPICK_CHECK(std::isfinite(cell.min_stack_height) && cell.min_stack_height > 0,
+                    "cell.min_stack_height", "must be finite and positive");
+    STACKPICK_CHECK(cell.max_notches > 0 && cell.max_notches <= 1000, "cell.max_notches",
+                    "must be in 1..1000");
     const cv::Rect image(0, 0, camera.width(), camera.height());
     roi_ = roi.area() == 0 ? image : roi;
     STACKPICK_CHECK(roi.width >= 0 && roi.height >= 0, "roi", "negative size");
@@ -242,7 +250,8 @@ class DetectionCore {
     coeff_y_.assign(coeff_.size(), std::numeric_limits<float>::quiet_NaN());
     for (int j = 0; j < gh_; ++j)
       for (int i = 0; i < gw_; ++i) {
-        const auto ray = cam_.pixel_to_ray(Eigen::Matrix<Scalar, 2, 1>(Scalar(roi_.x + i * kStride), Scalar(roi_.y + j * kStride)));
+        const auto ray = cam_.pixel_to_ray(
+            Eigen::Matrix<Scalar, 2, 1>(Scalar(roi_.x + i * kStride), Scalar(roi_.y + j * kStride)));
         if (!ray) continue;
         const Vector3<Scalar> d = T_.linear() * *ray;
         coeff_[std::size_t(j) * std::size_t(gw_) + std::size_t(i)] = float(d.z());
@@ -254,7 +263,8 @@ class DetectionCore {
     hsum_.assign(kBins, 0.0);
     contours_.reserve(64);
     // The belt must run along the image rows (as in the reference cell) for the row scan.
-    const auto centre = pixel_on_plane(cam_, T_, Scalar(roi_.x + roi_.width / 2), Scalar(roi_.y + roi_.height / 2), Scalar(0.1));
+    const auto centre = pixel_on_plane(cam_, T_, Scalar(roi_.x + roi_.width / 2),
+                                       Scalar(roi_.y + roi_.height / 2), Scalar(0.1));
     STACKPICK_CHECK(bool(centre), "world_T_camera", "the camera does not look down at the belt plane");
     const auto p0 = world_to_pixel(cam_, T_, *centre);
     const auto py = world_to_pixel(cam_, T_, Vector3<Scalar>(*centre + Vector3<Scalar>(0, Scalar(0.05), 0)));
@@ -374,7 +384,8 @@ class DetectionCore {
         off = -off;
       }
       if (nrm.z() > Scalar(0.99)) {
-        const auto c = pixel_on_plane(cam_, T_, Scalar(r.x + r.width / 2), Scalar(r.y + r.height / 2), nrm, off);
+        const auto c =
+            pixel_on_plane(cam_, T_, Scalar(r.x + r.width / 2), Scalar(r.y + r.height / 2), nrm, off);
         if (c && std::abs(c->z() - Scalar(h_top)) < Scalar(0.01)) {
           box.top_normal = nrm;
           box.top_offset = off;
@@ -428,7 +439,8 @@ class DetectionCore {
     const Scalar v = box.edge_v0 + box.edge_slope * u;
     const auto p = pixel_on_plane(cam_, T_, u, v, box.top_height);
     if (!p) return 0;
-    const auto q = world_to_pixel(cam_, T_, Vector3<Scalar>(*p - Vector3<Scalar>(Scalar(cell_.notch_offset), 0, 0)));
+    const auto q =
+        world_to_pixel(cam_, T_, Vector3<Scalar>(*p - Vector3<Scalar>(Scalar(cell_.notch_offset), 0, 0)));
     if (!q) return 0;
     return std::abs(q->y() - v);
   }
@@ -441,7 +453,8 @@ class DetectionCore {
   bool fit_notch_edge(const cv::Mat& color, EnvelopeBox<Scalar>& box, int side_clip) noexcept {
     const auto& b = box.pixel_bbox;
     // Search far enough to step over a notch: its nominal protrusion at the top depth.
-    const auto pc = pixel_on_plane(cam_, T_, Scalar(b[0] + b[2] / 2), Scalar(b[1] + b[3] / 2), box.top_height);
+    const auto pc =
+        pixel_on_plane(cam_, T_, Scalar(b[0] + b[2] / 2), Scalar(b[1] + b[3] / 2), box.top_height);
     if (!pc) return false;
     const Scalar depth = (T_.inverse() * *pc).z();
     const int prot = int(std::ceil(cam_.intrinsics().fy * Scalar(cell_.notch_offset) / depth));
@@ -496,7 +509,8 @@ class DetectionCore {
     for (int i = 0; i < m; ++i) order_[std::size_t(i)] = i;
     for (int k = 0; k <= 16; ++k) {
       // (k + 1) / 2 in integers: the slopes 0, ±1, ±2, … steps of 0.0025 in turn.
-      const float sl = 0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);  // NOLINT(bugprone-integer-division)
+      const float sl =
+          0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);  // NOLINT(bugprone-integer-division)
       // Sorted residuals by insertion from the previous slope's order: nearly sorted already.
       for (int i = 0; i < m; ++i) {
         const int id = order_[std::size_t(i)];
@@ -539,7 +553,8 @@ class DetectionCore {
     box.edge_v0 = Scalar(a);
     box.edge_slope = Scalar(s);
     double wa = 0, wb = 0;
-    if (!robust_line_fit(wy_.data(), wx_.data(), ws_.data(), m, 4, float(mm_per_px), wa, wb, rms, used)) return false;
+    if (!robust_line_fit(wy_.data(), wx_.data(), ws_.data(), m, 4, float(mm_per_px), wa, wb, rms, used))
+      return false;
     box.edge_dxdy = Scalar(wb);
     box.edge_x0 = x_ref + Scalar(wa) / Scalar(1000) - Scalar(wb) * y_ref;
     // Notch side in W: where the image's notch-side direction leads on the top plane.
@@ -551,7 +566,9 @@ class DetectionCore {
   }
 
   /// x_W of the line's notch-side edge at y_W (the world fit of fit_notch_edge()).
-  static Scalar edge_x(const EnvelopeBox<Scalar>& box, Scalar y) noexcept { return box.edge_x0 + box.edge_dxdy * y; }
+  static Scalar edge_x(const EnvelopeBox<Scalar>& box, Scalar y) noexcept {
+    return box.edge_x0 + box.edge_dxdy * y;
+  }
 
   /**
    * @brief A notch's world point from its along-belt position: across the belt the middle
@@ -561,8 +578,9 @@ class DetectionCore {
   Vector3<Scalar> notch_point(const EnvelopeBox<Scalar>& box, Scalar y) const noexcept {
     const Scalar x = edge_x(box, y) + Scalar(box.notch_dir_x) * Scalar(cell_.notch_offset) / 2;
     const Scalar nz = box.top_normal.z();
-    const Scalar z = std::abs(nz) > Scalar(1e-6) ? (box.top_offset - box.top_normal.x() * x - box.top_normal.y() * y) / nz
-                                                 : box.top_height;
+    const Scalar z = std::abs(nz) > Scalar(1e-6)
+                         ? (box.top_offset - box.top_normal.x() * x - box.top_normal.y() * y) / nz
+                         : box.top_height;
     return Vector3<Scalar>(x, y, z);
   }
 
@@ -644,8 +662,8 @@ class DetectionCore {
    * support (a rail). The sub-pixel crossing is interpolated between the two pixels around
    * the step. @p level receives the height level of the crossing (m).
    */
-  float depth_step(const cv::Mat& depth, const EnvelopeBox<Scalar>& box, int v0, int u0, int dv, int du, int steps,
-                   float& level_out) const noexcept {
+  float depth_step(const cv::Mat& depth, const EnvelopeBox<Scalar>& box, int v0, int u0, int dv, int du,
+                   int steps, float& level_out) const noexcept {
     const int v1 = v0 + dv * steps, u1 = u0 + du * steps;
     if (v0 < 0 || v0 >= depth.rows || v1 < 0 || v1 >= depth.rows || u0 < 0 || u0 >= depth.cols || u1 < 0 ||
         u1 >= depth.cols)
@@ -762,7 +780,7 @@ class DetectionCore {
 
  private:
   static constexpr int kBins = 3000;
-  static constexpr float kHmin = -1.0f;      // m
+  static constexpr float kHmin = -1.0f;       // m
   static constexpr float kBinWidth = 0.001f;  // m
 
   // offset + coefficient·depth at pixel (u, v), the ray's coefficient for one world axis
@@ -771,7 +789,8 @@ class DetectionCore {
                       float& out) const noexcept {
     const float gx = float(u - roi_.x) / float(kStride), gy = float(v - roi_.y) / float(kStride);
     const int i = int(gx), j = int(gy);
-    if (gx < 0 || gy < 0 || i + 1 >= gw_ || j + 1 >= gh_ || v < 0 || v >= depth.rows || u < 0 || u >= depth.cols)
+    if (gx < 0 || gy < 0 || i + 1 >= gw_ || j + 1 >= gh_ || v < 0 || v >= depth.rows || u < 0 ||
+        u >= depth.cols)
       return false;
     const std::uint16_t raw = depth.at<std::uint16_t>(v, u);
     if (raw == 0) return false;

@@ -69,8 +69,8 @@ namespace stackpick {
  * docs/detection.md.
  */
 struct HardwareNotchParams {
-  cv::Rect roi{};                 ///< region where envelopes can be (thesis 4.2); empty = whole image
-  int side_clip_px = 12;          ///< clip at both ends of the box against holder brackets (4.2 step 2)
+  cv::Rect roi{};                  ///< region where envelopes can be (thesis 4.2); empty = whole image
+  int side_clip_px = 12;           ///< clip at both ends of the box against holder brackets (4.2 step 2)
   double top_offset_factor = 2.0;  ///< top offset = this × the projected l_notch (4.2 step 2: "a few pixels")
   int gaussian_ksize = 3;          ///< Gaussian blur kernel (4.2 step 3a), odd
   double gaussian_sigma = 0;       ///< 0: OpenCV derives σ from the kernel size
@@ -88,7 +88,8 @@ struct HardwareNotchParams {
   double width_margin_px = 4;       ///< slack on the geometric maximum width of a notch's strip
   double fit_row_min = 0.1;         ///< sub-pixel rows from this fraction of the protrusion ...
   double fit_row_max = 0.6;         ///< ... to this one (near the tip the strip is too thin)
-  bool filter_whole_roi = false;    ///< filter the whole isolation rectangle (the thesis's way; same output, slower)
+  bool filter_whole_roi =
+      false;  ///< filter the whole isolation rectangle (the thesis's way; same output, slower)
   /// Pixels at each end of a notch face's segment on a row that the depth sensor smears
   /// with what lies beyond that depth edge (stereo matching windows: a D4xx's depth edges
   /// spread about 2 px); the face's along-belt position is taken from the pixels between.
@@ -103,27 +104,33 @@ struct HardwareNotchParams {
 inline void validate(const HardwareNotchParams& p) {
   STACKPICK_CHECK(p.roi.width >= 0 && p.roi.height >= 0, "params.roi", "negative size");
   STACKPICK_CHECK(p.side_clip_px >= 0, "params.side_clip_px", "must be >= 0");
-  STACKPICK_CHECK(std::isfinite(p.top_offset_factor) && p.top_offset_factor >= 1.2, "params.top_offset_factor",
-                  "must be >= 1.2 (the isolation must contain the notch)");
-  STACKPICK_CHECK(p.gaussian_ksize >= 1 && p.gaussian_ksize % 2 == 1 && p.gaussian_ksize <= 31, "params.gaussian_ksize",
-                  "must be odd, 1..31");
-  STACKPICK_CHECK(std::isfinite(p.gaussian_sigma) && p.gaussian_sigma >= 0, "params.gaussian_sigma", "must be >= 0");
+  STACKPICK_CHECK(std::isfinite(p.top_offset_factor) && p.top_offset_factor >= 1.2,
+                  "params.top_offset_factor", "must be >= 1.2 (the isolation must contain the notch)");
+  STACKPICK_CHECK(p.gaussian_ksize >= 1 && p.gaussian_ksize % 2 == 1 && p.gaussian_ksize <= 31,
+                  "params.gaussian_ksize", "must be odd, 1..31");
+  STACKPICK_CHECK(std::isfinite(p.gaussian_sigma) && p.gaussian_sigma >= 0, "params.gaussian_sigma",
+                  "must be >= 0");
   STACKPICK_CHECK(p.bilateral_d >= 1 && p.bilateral_d <= 31, "params.bilateral_d", "must be 1..31");
-  STACKPICK_CHECK(std::isfinite(p.bilateral_sigma_color) && p.bilateral_sigma_color > 0, "params.bilateral_sigma_color",
-                  "must be positive");
-  STACKPICK_CHECK(std::isfinite(p.bilateral_sigma_space) && p.bilateral_sigma_space > 0, "params.bilateral_sigma_space",
-                  "must be positive");
-  STACKPICK_CHECK(p.box_ksize >= 1 && p.box_ksize % 2 == 1 && p.box_ksize <= 31, "params.box_ksize", "must be odd, 1..31");
+  STACKPICK_CHECK(std::isfinite(p.bilateral_sigma_color) && p.bilateral_sigma_color > 0,
+                  "params.bilateral_sigma_color", "must be positive");
+  STACKPICK_CHECK(std::isfinite(p.bilateral_sigma_space) && p.bilateral_sigma_space > 0,
+                  "params.bilateral_sigma_space", "must be positive");
+  STACKPICK_CHECK(p.box_ksize >= 1 && p.box_ksize % 2 == 1 && p.box_ksize <= 31, "params.box_ksize",
+                  "must be odd, 1..31");
   for (double f : p.scan_fractions)
     STACKPICK_CHECK(std::isfinite(f) && f > 0 && f < 1, "params.scan_fractions", "must lie in (0, 1)");
   STACKPICK_CHECK(p.min_scan_hits >= 1 && p.min_scan_hits <= 3, "params.min_scan_hits", "must be 1..3");
   STACKPICK_CHECK(std::isfinite(p.threshold_fraction) && p.threshold_fraction > 0 && p.threshold_fraction < 1,
                   "params.threshold_fraction", "must lie in (0, 1)");
-  STACKPICK_CHECK(std::isfinite(p.noise_factor) && p.noise_factor >= 0, "params.noise_factor", "must be >= 0");
-  STACKPICK_CHECK(std::isfinite(p.min_contrast) && p.min_contrast > 0, "params.min_contrast", "must be positive");
+  STACKPICK_CHECK(std::isfinite(p.noise_factor) && p.noise_factor >= 0, "params.noise_factor",
+                  "must be >= 0");
+  STACKPICK_CHECK(std::isfinite(p.min_contrast) && p.min_contrast > 0, "params.min_contrast",
+                  "must be positive");
   STACKPICK_CHECK(p.depth_edge_px >= 0 && p.depth_edge_px <= 16, "params.depth_edge_px", "must be 0..16");
-  STACKPICK_CHECK(std::isfinite(p.gamma) && p.gamma >= 0.5 && p.gamma <= 4, "params.gamma", "must be in [0.5, 4]");
-  STACKPICK_CHECK(std::isfinite(p.width_margin_px) && p.width_margin_px >= 0, "params.width_margin_px", "must be >= 0");
+  STACKPICK_CHECK(std::isfinite(p.gamma) && p.gamma >= 0.5 && p.gamma <= 4, "params.gamma",
+                  "must be in [0.5, 4]");
+  STACKPICK_CHECK(std::isfinite(p.width_margin_px) && p.width_margin_px >= 0, "params.width_margin_px",
+                  "must be >= 0");
   STACKPICK_CHECK(std::isfinite(p.fit_row_min) && std::isfinite(p.fit_row_max) && p.fit_row_min > 0 &&
                       p.fit_row_max < 1 && p.fit_row_min < p.fit_row_max,
                   "params.fit_row_min", "need 0 < fit_row_min < fit_row_max < 1");
@@ -150,8 +157,9 @@ class HardwareNotchDetector {
    * @param[in] cell           cell geometry (envelope thickness, l_notch)
    * @throws InvalidArgument naming the field when anything is unusable
    */
-  HardwareNotchDetector(const CameraModel<Scalar>& camera, const Pose<Scalar>& world_T_camera, Scalar depth_scale,
-                        const HardwareNotchParams& params = {}, const NotchCellGeometry& cell = {})
+  HardwareNotchDetector(const CameraModel<Scalar>& camera, const Pose<Scalar>& world_T_camera,
+                        Scalar depth_scale, const HardwareNotchParams& params = {},
+                        const NotchCellGeometry& cell = {})
       : p_((validate(params), params)), core_(camera, world_T_camera, depth_scale, params.roi, cell) {
     const cv::Size sz(camera.width(), camera.height());
     g_.create(sz, CV_8UC3);
@@ -234,7 +242,8 @@ class HardwareNotchDetector {
     const int nscan = 3;
     const int rg = radius(p_.gaussian_ksize), rb = radius(p_.bilateral_d), rx = radius(p_.box_ksize);
     const auto scan_row = [&](int k, int u) {
-      return int(std::lround(double(edge_v(Scalar(u))) + nv * p_.scan_fractions[std::size_t(k)] * double(prot)));
+      return int(
+          std::lround(double(edge_v(Scalar(u))) + nv * p_.scan_fractions[std::size_t(k)] * double(prot)));
     };
     // The colour columns: where a notch's side face projects too narrow for depth to see
     // it (near the camera's own y along the belt, where faces are seen edge-on), widened
@@ -254,7 +263,8 @@ class HardwareNotchDetector {
         if (u == u_end) break;
       }
       if (lo <= hi) {
-        const int margin = kZoneStep + int(std::ceil(double(max_width_px(box, Scalar(lo + hi) / 2)))) + creach;
+        const int margin =
+            kZoneStep + int(std::ceil(double(max_width_px(box, Scalar(lo + hi) / 2)))) + creach;
         const int z0 = std::max(iso_.x, lo - margin), z1 = std::min(u_end, hi + margin);
         zone_i0 = z0 - iso_.x;
         zone_n = z1 - z0 + 1;
@@ -300,7 +310,10 @@ class HardwareNotchDetector {
         const bool ok = r >= 0 && core_.height_at(depth, iso_.x + i, r, h);
         belt_[std::size_t(i)] = ok && h <= belt_max;
         // Kept for the depth candidates below: support, above it, or no reading (a hole).
-        dstate_[std::size_t(k)][std::size_t(i)] = r < 0 ? kNoRow : !ok ? kHole : h <= belt_max ? kSupport : kAbove;
+        dstate_[std::size_t(k)][std::size_t(i)] = r < 0           ? kNoRow
+                                                  : !ok           ? kHole
+                                                  : h <= belt_max ? kSupport
+                                                                  : kAbove;
         dheight_[std::size_t(k)][std::size_t(i)] = ok ? h : 0.0f;
       }
       // The colour scan (steps 4–5) reads only the colour columns (see above).
@@ -416,9 +429,9 @@ class HardwareNotchDetector {
         const Scalar span = Scalar(cands_[i].u1 - last.u0 + 1);
         // ... and pieces joined by more of the face in depth (no support pixel between
         // them on the middle scan row), within the filters' slack on that width.
-        const bool joined = span <= max_width_px(box, um) + Scalar(2 * (rg + rb + rx)) &&
-                            elevated(depth, last.u1 + 1, cands_[i].u0 - 1, scan_row, belt_max) ==
-                                cands_[i].u0 - last.u1 - 1;
+        const bool joined =
+            span <= max_width_px(box, um) + Scalar(2 * (rg + rb + rx)) &&
+            elevated(depth, last.u1 + 1, cands_[i].u0 - 1, scan_row, belt_max) == cands_[i].u0 - last.u1 - 1;
         if (span <= max_width_px(box, um) || joined) {
           last.u1 = std::max(last.u1, cands_[i].u1);
           last.rows |= cands_[i].rows;
@@ -486,8 +499,8 @@ class HardwareNotchDetector {
     // Thesis 4.3: stack dimensions.
     const auto lead = core_.leading_end(depth, box);
     const Scalar length = core_.line_length(depth, box);
-    fill_stack_dimensions(out, core_.camera(), core_.world_T_camera(), Scalar(core_.cell().envelope_thickness), length,
-                          lead, core_.downstream_u());
+    fill_stack_dimensions(out, core_.camera(), core_.world_T_camera(),
+                          Scalar(core_.cell().envelope_thickness), length, lead, core_.downstream_u());
     return DetectionStatus::Ok;
   }
 
@@ -514,7 +527,8 @@ class HardwareNotchDetector {
     cv::Mat gdst = g_(r0), bdst = b_(r1), fdst = f_(r2);
     cv::GaussianBlur(color(r0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize), p_.gaussian_sigma,
                      p_.gaussian_sigma, border);
-    cv::bilateralFilter(g_(r1), bdst, p_.bilateral_d, p_.bilateral_sigma_color, p_.bilateral_sigma_space, border);
+    cv::bilateralFilter(g_(r1), bdst, p_.bilateral_d, p_.bilateral_sigma_color, p_.bilateral_sigma_space,
+                        border);
     cv::blur(b_(r2), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1), border);
   }
 
@@ -558,7 +572,8 @@ class HardwareNotchDetector {
       // The face's top edge: the run reaches the stack tops' mid level on some scan row.
       float hmax = 0;
       for (int k = 0; k < nscan; ++k)
-        for (int u = c.u0; u <= c.u1; ++u) hmax = std::max(hmax, dheight_[std::size_t(k)][std::size_t(u - iso_.x)]);
+        for (int u = c.u0; u <= c.u1; ++u)
+          hmax = std::max(hmax, dheight_[std::size_t(k)][std::size_t(u - iso_.x)]);
       if (hmax < mid_level) continue;
       dcands_[keep++] = c;
     }
@@ -605,8 +620,8 @@ class HardwareNotchDetector {
   }
 
   /// Sub-pixel outer edge over the notch's rows, then the world position.
-  bool localise(const cv::Mat& color, const cv::Mat& depth, const EnvelopeBox<Scalar>& box, const Candidate& c,
-                Scalar prot, float belt_max, Notch<Scalar>& n) noexcept {
+  bool localise(const cv::Mat& color, const cv::Mat& depth, const EnvelopeBox<Scalar>& box,
+                const Candidate& c, Scalar prot, float belt_max, Notch<Scalar>& n) noexcept {
     const auto& cam = core_.camera();
     const auto& T = core_.world_T_camera();
     const int nv = core_.notch_v();
@@ -619,7 +634,8 @@ class HardwareNotchDetector {
     const int side = side_y * core_.downstream_u();
     // Width of the top sliver (one envelope thickness) in pixels.
     const auto q0 = detail::world_to_pixel(cam, T, *pm);
-    const auto q1 = detail::world_to_pixel(cam, T, Vector3<Scalar>(*pm + Vector3<Scalar>(0, Scalar(core_.cell().envelope_thickness), 0)));
+    const auto q1 = detail::world_to_pixel(
+        cam, T, Vector3<Scalar>(*pm + Vector3<Scalar>(0, Scalar(core_.cell().envelope_thickness), 0)));
     if (!q0 || !q1) return false;
     const float wt = float(std::abs(q1->x() - q0->x()));
     // Line-top colour next to the notch (the sliver's brightness).
@@ -665,7 +681,8 @@ class HardwareNotchDetector {
         }
       }
       if (best < float(p_.min_contrast) * 0.5f) continue;
-      std::array<float, 3> dir{{(cmax[0] - bgo[0]) / best, (cmax[1] - bgo[1]) / best, (cmax[2] - bgo[2]) / best}};
+      std::array<float, 3> dir{
+          {(cmax[0] - bgo[0]) / best, (cmax[1] - bgo[1]) / best, (cmax[2] - bgo[2]) / best}};
       const auto proj = [&](const std::array<float, 3>& px) {
         return (px[0] - bgo[0]) * dir[0] + (px[1] - bgo[1]) * dir[1] + (px[2] - bgo[2]) * dir[2];
       };
@@ -741,7 +758,8 @@ class HardwareNotchDetector {
         if (!wide_[std::size_t(i)]) fw_[std::size_t(i)] = 0.0f;
     double a = 0, b = 0, rms = 0;
     int used = 0;
-    const bool colour_ok = detail::robust_line_fit(fx_.data(), fy_.data(), fw_.data(), npts, 3, 0.5f, a, b, rms, used);
+    const bool colour_ok =
+        detail::robust_line_fit(fx_.data(), fy_.data(), fw_.data(), npts, 3, 0.5f, a, b, rms, used);
     // Middle of the protrusion: halfway between the line edge and the tip, on the top plane.
     const Scalar v_mid = ve + Scalar(nv) * prot / 2;
     const Scalar half_e = Scalar(core_.cell().envelope_thickness) / 2;
@@ -796,8 +814,8 @@ class HardwareNotchDetector {
    * the belt and the sliver brighter (a bright belt), or the face as bright as the belt.
    * @return the number of rows written to fx_/fy_/fw_.
    */
-  int depth_seeded_rows(const cv::Mat& color, const cv::Mat& depth, const Candidate& c, int side, int r_lo, int r_hi,
-                        float wt, int rtop, float belt_max) noexcept {
+  int depth_seeded_rows(const cv::Mat& color, const cv::Mat& depth, const Candidate& c, int side, int r_lo,
+                        int r_hi, float wt, int rtop, float belt_max) noexcept {
     int npts = 0;
     for (int r = r_lo; r <= r_hi && npts < kMaxFit; ++r) {
       if (r < 0 || r >= color.rows) continue;
@@ -908,8 +926,9 @@ class HardwareNotchDetector {
    *             mean, and at least the along-belt footprint of one pixel there (stereo
    *             depth resolves no finer across a depth edge).
    */
-  bool depth_face_y(const cv::Mat& depth, const EnvelopeBox<Scalar>& box, const Candidate& c, int side, Scalar um,
-                    Scalar ve, Scalar prot, float belt_max, float& y_face, float& tol, int& count) noexcept {
+  bool depth_face_y(const cv::Mat& depth, const EnvelopeBox<Scalar>& box, const Candidate& c, int side,
+                    Scalar um, Scalar ve, Scalar prot, float belt_max, float& y_face, float& tol,
+                    int& count) noexcept {
     const int nv = core_.notch_v();
     const int ra = int(std::ceil(double(ve) + nv * 0.25 * double(prot)));
     const int rbnd = int(std::floor(double(ve) + nv * 0.75 * double(prot)));
@@ -957,7 +976,8 @@ class HardwareNotchDetector {
     const int hlen = (m + 1) / 2;
     int best = 0;
     for (int i = 1; i + hlen - 1 < m; ++i)
-      if (dy_[std::size_t(i + hlen - 1)] - dy_[std::size_t(i)] < dy_[std::size_t(best + hlen - 1)] - dy_[std::size_t(best)])
+      if (dy_[std::size_t(i + hlen - 1)] - dy_[std::size_t(i)] <
+          dy_[std::size_t(best + hlen - 1)] - dy_[std::size_t(best)])
         best = i;
     double sum = 0;
     const int k = hlen;

@@ -47,27 +47,29 @@ struct EdgeNotchParams {
   int max_saturation = 255;        ///< HSV S upper bound of "envelope" (thesis: 0, white blocks)
   double canny_low = 50;           ///< Canny hysteresis thresholds (on the binary mask)
   double canny_high = 150;
-  double hough_rho = 1;            ///< HoughLinesP distance resolution (px)
+  double hough_rho = 1;                       ///< HoughLinesP distance resolution (px)
   double hough_theta = 0.017453292519943295;  ///< HoughLinesP angle resolution (1°)
   double min_line_fraction = 0.4;  ///< minimum segment length as a fraction of the projected protrusion
   int max_line_gap = 2;            ///< HoughLinesP gap (px)
   double max_slope = 0.15;         ///< |x2 − x1| ≤ this · |y2 − y1| (thesis: x2 − x1 ≈ 0)
-  int max_pair_distance_px = 50;   ///< the two sides of one notch are at most this far apart (thesis 4.1: 50 px)
+  int max_pair_distance_px =
+      50;  ///< the two sides of one notch are at most this far apart (thesis 4.1: 50 px)
 };
 
 /// Checks the parameters; throws InvalidArgument naming the field.
 inline void validate(const EdgeNotchParams& p) {
   STACKPICK_CHECK(p.roi.width >= 0 && p.roi.height >= 0, "params.roi", "negative size");
   STACKPICK_CHECK(p.side_clip_px >= 0, "params.side_clip_px", "must be >= 0");
-  STACKPICK_CHECK(std::isfinite(p.top_offset_factor) && p.top_offset_factor >= 1.2, "params.top_offset_factor",
-                  "must be >= 1.2");
-  STACKPICK_CHECK(p.max_saturation >= 0 && p.max_saturation <= 255, "params.max_saturation", "must be 0..255");
+  STACKPICK_CHECK(std::isfinite(p.top_offset_factor) && p.top_offset_factor >= 1.2,
+                  "params.top_offset_factor", "must be >= 1.2");
+  STACKPICK_CHECK(p.max_saturation >= 0 && p.max_saturation <= 255, "params.max_saturation",
+                  "must be 0..255");
   STACKPICK_CHECK(std::isfinite(p.canny_low) && std::isfinite(p.canny_high) && p.canny_low > 0 &&
                       p.canny_high >= p.canny_low,
                   "params.canny_low", "need 0 < canny_low <= canny_high");
   STACKPICK_CHECK(std::isfinite(p.hough_rho) && p.hough_rho > 0, "params.hough_rho", "must be positive");
-  STACKPICK_CHECK(std::isfinite(p.hough_theta) && p.hough_theta > 0 && p.hough_theta < 0.5, "params.hough_theta",
-                  "must be in (0, 0.5) rad");
+  STACKPICK_CHECK(std::isfinite(p.hough_theta) && p.hough_theta > 0 && p.hough_theta < 0.5,
+                  "params.hough_theta", "must be in (0, 0.5) rad");
   STACKPICK_CHECK(std::isfinite(p.min_line_fraction) && p.min_line_fraction > 0 && p.min_line_fraction <= 1,
                   "params.min_line_fraction", "must be in (0, 1]");
   STACKPICK_CHECK(p.max_line_gap >= 0, "params.max_line_gap", "must be >= 0");
@@ -117,7 +119,7 @@ class EdgeNotchDetector {
 
  private:
   struct Line {
-    double u;   // column at the middle of the notch band
+    double u;  // column at the middle of the notch band
     double v0, v1;
   };
 
@@ -153,7 +155,8 @@ class EdgeNotchDetector {
     // Edges (Fig. 4.6) and line segments (Fig. 4.7).
     cv::Canny(mask_, edges_, p_.canny_low, p_.canny_high);
     const int min_len = std::max(3, int(std::lround(p_.min_line_fraction * double(prot))));
-    cv::HoughLinesP(edges_, segs_, p_.hough_rho, p_.hough_theta, std::max(3, min_len / 2), min_len, p_.max_line_gap);
+    cv::HoughLinesP(edges_, segs_, p_.hough_rho, p_.hough_theta, std::max(3, min_len / 2), min_len,
+                    p_.max_line_gap);
     lines_.clear();
     for (const cv::Vec4i& s : segs_) {
       const double x1 = s[0] + iso_.x, y1 = s[1] + iso_.y, x2 = s[2] + iso_.x, y2 = s[3] + iso_.y;
@@ -212,7 +215,8 @@ class EdgeNotchDetector {
               [](const Notch<Scalar>& a, const Notch<Scalar>& b) { return a.world.y() > b.world.y(); });
     const auto lead = core_.leading_end(depth, box);
     const Scalar length = core_.line_length(depth, box);
-    fill_stack_dimensions(out, cam, T, Scalar(core_.cell().envelope_thickness), length, lead, core_.downstream_u());
+    fill_stack_dimensions(out, cam, T, Scalar(core_.cell().envelope_thickness), length, lead,
+                          core_.downstream_u());
     return DetectionStatus::Ok;
   }
 

@@ -10,4 +10,3 @@
 #endif
 
 #include "stackpick/tracking/notch_tracker.hpp"
-

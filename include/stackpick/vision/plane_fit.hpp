@@ -45,9 +45,9 @@ struct PlaneFitParams {
   Scalar inlier_threshold = Scalar(0.006);  ///< RANSAC inlier distance, m (≈ 4.5σ of the depth noise at 1 m)
   int ransac_iterations = 64;               ///< hypotheses; 64 give > 1 − 1e-9 success at 30% outliers
   int irls_iterations = 8;                  ///< reweighting passes after RANSAC
-  Scalar huber_delta = Scalar(0.002);       ///< Huber threshold, m (≈ 1.5σ at 1 m); cut-off at 3×inlier_threshold
-  int min_inliers = 20;                     ///< fewer inliers than this is a failed fit
-  std::uint32_t seed = 0x5eed6u;            ///< RANSAC sampler seed (fits are reproducible)
+  Scalar huber_delta = Scalar(0.002);  ///< Huber threshold, m (≈ 1.5σ at 1 m); cut-off at 3×inlier_threshold
+  int min_inliers = 20;                ///< fewer inliers than this is a failed fit
+  std::uint32_t seed = 0x5eed6u;       ///< RANSAC sampler seed (fits are reproducible)
 };
 
 STACKPICK_DOUBLE_ALIAS(PlaneFitParams);
@@ -65,8 +65,8 @@ struct PlaneFitResult {
   using Scalar = Scalar_;
   PlaneFitStatus status = PlaneFitStatus::TooFewPoints;  ///< Ok when plane is valid
   Plane<Scalar> plane{};                                 ///< the fitted plane
-  int inliers = 0;                                       ///< points within inlier_threshold of the final plane
-  Scalar rms = 0;                                        ///< RMS distance of the inliers, m
+  int inliers = 0;  ///< points within inlier_threshold of the final plane
+  Scalar rms = 0;   ///< RMS distance of the inliers, m
   /// Standard deviation of the plane's offset (rms/√inliers), m: how well the height is known.
   Scalar offset_sigma = 0;
 };
@@ -75,8 +75,8 @@ struct PlaneFitResult {
 /// @throws InvalidArgument naming the field ("plane.inlier_threshold", ...).
 template <typename Scalar>
 void validate_plane_fit_params(const PlaneFitParams<Scalar>& p) {
-  STACKPICK_CHECK(std::isfinite(p.inlier_threshold) && p.inlier_threshold > Scalar(0), "plane.inlier_threshold",
-                  "must be finite and positive");
+  STACKPICK_CHECK(std::isfinite(p.inlier_threshold) && p.inlier_threshold > Scalar(0),
+                  "plane.inlier_threshold", "must be finite and positive");
   STACKPICK_CHECK(p.ransac_iterations >= 1, "plane.ransac_iterations", "must be at least 1");
   STACKPICK_CHECK(p.irls_iterations >= 0, "plane.irls_iterations", "must be >= 0");
   STACKPICK_CHECK(std::isfinite(p.huber_delta) && p.huber_delta > Scalar(0), "plane.huber_delta",
@@ -95,7 +95,8 @@ inline std::uint32_t xorshift32(std::uint32_t& s) noexcept {
 
 /// Weighted least-squares plane through points with weights w(residual to @p ref).
 template <typename Scalar, typename Weight>
-bool weighted_plane(const Vector3<Scalar>* pts, std::size_t n, const Weight& weight, Plane<Scalar>& out) noexcept {
+bool weighted_plane(const Vector3<Scalar>* pts, std::size_t n, const Weight& weight,
+                    Plane<Scalar>& out) noexcept {
   // Accumulate in double: sums of ~1e4 float points would otherwise lose the millimetres.
   double sw = 0;
   Eigen::Vector3d s1 = Eigen::Vector3d::Zero();
@@ -136,7 +137,8 @@ bool weighted_plane(const Vector3<Scalar>* pts, std::size_t n, const Weight& wei
  * @return status, plane, inlier count, RMS, offset σ. Never throws, never allocates.
  */
 template <typename Scalar>
-PlaneFitResult<Scalar> fit_plane(const Vector3<Scalar>* points, std::size_t n, const PlaneFitParams<Scalar>& params,
+PlaneFitResult<Scalar> fit_plane(const Vector3<Scalar>* points, std::size_t n,
+                                 const PlaneFitParams<Scalar>& params,
                                  const Vector3<Scalar>& up = Vector3<Scalar>::UnitZ()) noexcept {
   PlaneFitResult<Scalar> res;
   const std::size_t min_n = static_cast<std::size_t>(params.min_inliers > 3 ? params.min_inliers : 3);
@@ -178,19 +180,23 @@ PlaneFitResult<Scalar> fit_plane(const Vector3<Scalar>* points, std::size_t n, c
 
   // Least squares on the RANSAC inliers, then Huber reweighting with a hard cut-off.
   Plane<Scalar> pl = best;
-  if (!detail::weighted_plane(points, n, [&](const Vector3<Scalar>& p) {
-        return std::abs(best.distance(p)) <= thr ? Scalar(1) : Scalar(0);
-      }, pl)) {
+  if (!detail::weighted_plane(
+          points, n,
+          [&](const Vector3<Scalar>& p) { return std::abs(best.distance(p)) <= thr ? Scalar(1) : Scalar(0); },
+          pl)) {
     res.status = PlaneFitStatus::Degenerate;
     return res;
   }
   const Scalar delta = params.huber_delta, cutoff = Scalar(3) * thr;
   for (int it = 0; it < params.irls_iterations; ++it) {
     const Plane<Scalar> ref = pl;
-    if (!detail::weighted_plane(points, n, [&](const Vector3<Scalar>& p) {
-          const Scalar r = std::abs(ref.distance(p));
-          return r > cutoff ? Scalar(0) : (r <= delta ? Scalar(1) : delta / r);
-        }, pl)) {
+    if (!detail::weighted_plane(
+            points, n,
+            [&](const Vector3<Scalar>& p) {
+              const Scalar r = std::abs(ref.distance(p));
+              return r > cutoff ? Scalar(0) : (r <= delta ? Scalar(1) : delta / r);
+            },
+            pl)) {
       res.status = PlaneFitStatus::Degenerate;
       return res;
     }

@@ -55,11 +55,11 @@ enum class HoleFill { None, Nearest, Bilinear };
 template <typename Scalar_ = double>
 struct RegistrationParams {
   using Scalar = Scalar_;
-  HoleFill fill = HoleFill::Nearest;     ///< hole-filling method
-  int max_hole = 2;                      ///< fill only holes whose nearest valid pixel is ≤ this far, px
-  Scalar max_fill_step = Scalar(0.01);   ///< Bilinear: the two sides must agree within this, m
-  Scalar min_depth = Scalar(0.1);        ///< depth readings below are ignored, m
-  Scalar max_depth = Scalar(10.0);       ///< depth readings above are ignored, m
+  HoleFill fill = HoleFill::Nearest;    ///< hole-filling method
+  int max_hole = 2;                     ///< fill only holes whose nearest valid pixel is ≤ this far, px
+  Scalar max_fill_step = Scalar(0.01);  ///< Bilinear: the two sides must agree within this, m
+  Scalar min_depth = Scalar(0.1);       ///< depth readings below are ignored, m
+  Scalar max_depth = Scalar(10.0);      ///< depth readings above are ignored, m
   /// Splats landing on one colour pixel within this of the nearest one are the same
   /// surface and are averaged; farther ones are occluded, m. rs2::align keeps the minimum
   /// alone (tolerance 0), which biases noisy depth toward the camera by about half a
@@ -96,10 +96,12 @@ class Registration {
    * @throws InvalidArgument naming "color_T_depth", "depth_scale" or "params.<field>".
    */
   Registration(const CameraModel<Scalar>& depth_camera, const CameraModel<Scalar>& color_camera,
-               const Pose<Scalar>& color_T_depth, Scalar depth_scale, const RegistrationParams<Scalar>& params = {})
+               const Pose<Scalar>& color_T_depth, Scalar depth_scale,
+               const RegistrationParams<Scalar>& params = {})
       : depth_(depth_camera), color_(color_camera), T_(color_T_depth), scale_(depth_scale), p_(params) {
     validate_pose(T_, "color_T_depth");
-    STACKPICK_CHECK(std::isfinite(depth_scale) && depth_scale > Scalar(0), "depth_scale", "must be finite and positive");
+    STACKPICK_CHECK(std::isfinite(depth_scale) && depth_scale > Scalar(0), "depth_scale",
+                    "must be finite and positive");
     STACKPICK_CHECK(p_.max_hole >= 0 && p_.max_hole <= 64, "params.max_hole", "must be in [0, 64]");
     STACKPICK_CHECK(std::isfinite(p_.max_fill_step) && p_.max_fill_step >= Scalar(0), "params.max_fill_step",
                     "must be finite and >= 0");
@@ -113,13 +115,15 @@ class Registration {
     for (int j = 0; j < h; ++j)
       for (int i = 0; i < w; ++i) {
         const auto ray = depth_.pixel_to_ray(Vector2Type(Scalar(i) - Scalar(0.5), Scalar(j) - Scalar(0.5)));
-        Corner& c = corners_[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)];
+        Corner& c =
+            corners_[static_cast<std::size_t>(j) * static_cast<std::size_t>(w) + static_cast<std::size_t>(i)];
         if (ray) c = Corner{ray->x(), ray->y(), true};
       }
     zbuf_.assign(static_cast<std::size_t>(color_.width()) * static_cast<std::size_t>(color_.height()), 0.0f);
     zsum_.assign(zbuf_.size(), 0.0f);
     zcount_.assign(zbuf_.size(), 0);
-    splats_.assign(static_cast<std::size_t>(depth_.width()) * static_cast<std::size_t>(depth_.height()), Splat{});
+    splats_.assign(static_cast<std::size_t>(depth_.width()) * static_cast<std::size_t>(depth_.height()),
+                   Splat{});
     output_.create(color_.height(), color_.width(), CV_16UC1);
   }
 
@@ -127,7 +131,8 @@ class Registration {
    * @brief The registration for a camera file's depth stream (configuration time).
    * @throws InvalidArgument "depth_intrinsics" when the file has no separate depth stream.
    */
-  static Registration from_camera_file(const CameraFile& file, const RegistrationParams<Scalar>& params = {}) {
+  static Registration from_camera_file(const CameraFile& file,
+                                       const RegistrationParams<Scalar>& params = {}) {
     STACKPICK_CHECK(file.depth_intrinsics.has_value() && file.color_T_depth.has_value(), "depth_intrinsics",
                     "the camera file has no separate depth stream (depth_* keys and color_T_depth)");
     return Registration(CameraModel<Scalar>(cast_intrinsics<Scalar>(*file.depth_intrinsics)),
@@ -180,7 +185,8 @@ class Registration {
         const Scalar z = scale_ * Scalar(row[i]);
         if (!(z >= p_.min_depth && z <= p_.max_depth)) continue;
         const Corner& a = corners_[static_cast<std::size_t>(j) * cstride + static_cast<std::size_t>(i)];
-        const Corner& b = corners_[static_cast<std::size_t>(j + 1) * cstride + static_cast<std::size_t>(i + 1)];
+        const Corner& b =
+            corners_[static_cast<std::size_t>(j + 1) * cstride + static_cast<std::size_t>(i + 1)];
         if (!a.ok || !b.ok) continue;
         const Vector3Type qa = R * Vector3Type(a.x * z, a.y * z, z) + t;
         const Vector3Type qb = R * Vector3Type(b.x * z, b.y * z, z) + t;
@@ -247,7 +253,8 @@ class Registration {
 
   static std::uint16_t to_units(float units) noexcept {
     const float r = std::nearbyint(units);
-    return r < 1.0f ? std::uint16_t(1) : (r > 65535.0f ? std::uint16_t(65535) : static_cast<std::uint16_t>(r));
+    return r < 1.0f ? std::uint16_t(1)
+                    : (r > 65535.0f ? std::uint16_t(65535) : static_cast<std::uint16_t>(r));
   }
 
   /// Scans from (u, v) along (du, dv) for the nearest splatted pixel within max_hole.
@@ -258,7 +265,8 @@ class Registration {
     for (int k = 1; k <= p_.max_hole; ++k) {
       const int uu = u + k * du, vv = v + k * dv;
       if (uu < 0 || vv < 0 || uu >= cw || vv >= ch) return;
-      const float zz = zbuf_[static_cast<std::size_t>(vv) * static_cast<std::size_t>(cw) + static_cast<std::size_t>(uu)];
+      const float zz =
+          zbuf_[static_cast<std::size_t>(vv) * static_cast<std::size_t>(cw) + static_cast<std::size_t>(uu)];
       if (zz != std::numeric_limits<float>::infinity()) {
         dist = k;
         z = zz;
@@ -302,7 +310,7 @@ class Registration {
   std::vector<float> zbuf_;      // per-frame z-buffer on the colour grid, metres
   std::vector<float> zsum_;      // sum of the nearest surface's splats per colour pixel
   std::vector<std::uint16_t> zcount_;
-  std::vector<Splat> splats_;    // this frame's footprints (second pass), one per depth pixel
+  std::vector<Splat> splats_;  // this frame's footprints (second pass), one per depth pixel
   cv::Mat output_;
 };
 

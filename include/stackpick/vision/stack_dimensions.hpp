@@ -37,9 +37,9 @@ namespace stackpick {
  * @note Never allocates beyond the reserved capacity and never throws.
  */
 template <typename Scalar>
-void fill_stack_dimensions(NotchDetection<Scalar>& d, const CameraModel<Scalar>& camera, const Pose<Scalar>& world_T_camera,
-                           Scalar envelope_thickness, Scalar length, const std::optional<Scalar>& leading_end_y,
-                           int downstream_u) noexcept {
+void fill_stack_dimensions(NotchDetection<Scalar>& d, const CameraModel<Scalar>& camera,
+                           const Pose<Scalar>& world_T_camera, Scalar envelope_thickness, Scalar length,
+                           const std::optional<Scalar>& leading_end_y, int downstream_u) noexcept {
   d.stacks.clear();
   d.stack_pixel_boxes.clear();
   d.leading_end_visible = bool(leading_end_y);
@@ -58,7 +58,8 @@ void fill_stack_dimensions(NotchDetection<Scalar>& d, const CameraModel<Scalar>&
       if (leading_end_y) {
         s.thickness = *leading_end_y - (n.world.y() - envelope_thickness / 2);
         const Pose<Scalar> camera_T_world = world_T_camera.inverse();
-        const auto px = camera.project(camera_T_world * Vector3<Scalar>(n.world.x(), *leading_end_y, n.world.z()));
+        const auto px =
+            camera.project(camera_T_world * Vector3<Scalar>(n.world.x(), *leading_end_y, n.world.z()));
         if (px) prev_u = int(std::lround(double(px->x())));
       } else {
         // Only the part in view: from the box's downstream end.

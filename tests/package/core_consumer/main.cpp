@@ -6,7 +6,8 @@
 
 int main() {
   using namespace stackpick;
-  Posed base_T_a = make_pose(exp_so3(Eigen::Vector3d(0.0, 0.0, pi<double> / 2)), Eigen::Vector3d(1.0, 0.0, 0.0));
+  Posed base_T_a =
+      make_pose(exp_so3(Eigen::Vector3d(0.0, 0.0, pi<double> / 2)), Eigen::Vector3d(1.0, 0.0, 0.0));
   const Twistd v_a(Eigen::Vector3d(0.1, 0.0, 0.0), Eigen::Vector3d::Zero());
   const Twistd v_base = transform_twist(base_T_a, v_a);
   std::printf("stackpick %s: twist in A (0.1,0,0) is (%.3f,%.3f,%.3f) in the base\n", version_string,

@@ -35,6 +35,13 @@ target_include_directories(stackpick_core INTERFACE
 target_link_libraries(stackpick_core INTERFACE Eigen3::Eigen)
 target_compile_features(stackpick_core INTERFACE cxx_std_17)
 
+# stackpick::collision: capsule/box distances, the UR10 collision model and the cell's
+# obstacles (Eigen only; FCL is a test/benchmark peer, never a dependency).
+add_library(stackpick_collision INTERFACE)
+add_library(stackpick::collision ALIAS stackpick_collision)
+set_target_properties(stackpick_collision PROPERTIES EXPORT_NAME collision)
+target_link_libraries(stackpick_collision INTERFACE stackpick_core)
+
 set(STACKPICK_HAVE_VISION OFF)
 if(STACKPICK_WITH_VISION)
   find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs calib3d)
@@ -61,6 +68,7 @@ add_library(stackpick_all INTERFACE)
 add_library(stackpick::stackpick ALIAS stackpick_all)
 set_target_properties(stackpick_all PROPERTIES EXPORT_NAME stackpick)
 target_link_libraries(stackpick_all INTERFACE stackpick_core)
+target_link_libraries(stackpick_all INTERFACE stackpick_collision)
 if(STACKPICK_HAVE_VISION)
   target_link_libraries(stackpick_all INTERFACE stackpick_vision)
 endif()

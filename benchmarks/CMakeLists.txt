@@ -44,3 +44,12 @@ foreach(_src IN LISTS _benches)
   endif()
   stackpick_own_target(${_name})
 endforeach()
+
+# collision_bench runs FCL (MoveIt's checker) side by side when it is installed.
+if(TARGET collision_bench)
+  find_package(fcl QUIET)
+  if(fcl_FOUND)
+    target_link_libraries(collision_bench PRIVATE fcl)
+    target_compile_definitions(collision_bench PRIVATE STACKPICK_HAVE_FCL=1)
+  endif()
+endif()

@@ -8,7 +8,7 @@ set(STACKPICK_CMAKE_DIR "${CMAKE_INSTALL_DATADIR}/cmake/stackpick" CACHE STRING
 install(DIRECTORY include/stackpick DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.hpp")
 
-install(TARGETS stackpick_core EXPORT stackpickCoreTargets)
+install(TARGETS stackpick_core stackpick_collision EXPORT stackpickCoreTargets)
 install(EXPORT stackpickCoreTargets NAMESPACE stackpick::
         FILE stackpickCoreTargets.cmake DESTINATION ${STACKPICK_CMAKE_DIR})
 if(STACKPICK_HAVE_VISION)

@@ -73,6 +73,18 @@ foreach(_dir IN LISTS _module_dirs)
   endif()
 endforeach()
 
+# tests/collision checks its distances against FCL (MoveIt's checker) when installed.
+if(TARGET test_collision)
+  target_link_libraries(test_collision PRIVATE stackpick::collision)
+  find_package(fcl QUIET)
+  if(fcl_FOUND)
+    target_link_libraries(test_collision PRIVATE fcl)
+    target_compile_definitions(test_collision PRIVATE STACKPICK_HAVE_FCL=1)
+  else()
+    message(STATUS "stackpick tests: FCL not found (libfcl-dev), collision cross-checks skipped")
+  endif()
+endif()
+
 # Every public header compiles on its own: one generated translation unit per header.
 # (A compile-only check: the sanitizer build skips it, STACKPICK_HEADER_CHECK=OFF.)
 option(STACKPICK_HEADER_CHECK "Compile every public header on its own" ON)

@@ -47,3 +47,4 @@
 #include "stackpick/tracking/conveyor_types.hpp"
 #include "stackpick/tracking/notch_tracker.hpp"
 #include "stackpick/version.hpp"
+#include "stackpick/line.hpp"

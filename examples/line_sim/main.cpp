@@ -1,0 +1,596 @@
+// stackpick-line-sim: a packing line of several UR10 arms along one belt (docs/line.md).
+//
+//   stackpick-line-sim [--arms N] [--speed V] [--policy P] [--duration S] [--seed N]
+//                      [--gaps MEAN] [--grasp fixed|event] [--timing joint_limit|thesis]
+//                      [--box-swap S] [--spacing M] [--reach ik|shell] [--out DIR] [--size]
+//
+// Each arm is the timed model of the cell simulation's cycle (line/timed_arm.hpp), its
+// work area is derived from the UR10's inverse kinematics at the pick poses (or the
+// intercept's reach shell), arms stand --spacing apart so their swept volumes cannot
+// meet, and each arm's inclined box is checked in its reach with the UR10 IK. Stacks are
+// detected upstream of the first arm (a continuous envelope line: a stack every 0.155 m,
+// or random gaps), the dispatcher assigns them, and every stack ends packed, skipped or
+// passed out. Output in DIR: report.md, report.json, packed_vs_supplied.svg,
+// arm_timeline.svg, pick_positions.svg. --size prints the sizing table instead of one run
+// (and writes it to report.md / report.json). Exit code 0, 2 for bad arguments.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "../cell_sim/svg_plot.hpp"
+#include "stackpick/core.hpp"
+
+using namespace stackpick;
+using nlohmann::json;
+
+namespace {
+
+const double kSpeeds[] = {0.014, 0.017, 0.019, 0.022, 0.024};  // thesis section 6.3.1
+
+struct Options {
+  int arms = 4;
+  double speed = 0.024;
+  std::string policy = "lookahead";
+  double duration = 3600;
+  std::uint64_t seed = 1;
+  double gaps = 0;
+  std::string grasp = "fixed";
+  std::string timing = "joint_limit";
+  double box_swap = 0;
+  double spacing = 0;  // 0: the spacing rule
+  std::string reach = "ik";
+  std::string move_times = "ik";
+  double tool_length = 0.25;
+};
+
+CycleTiming make_timing(const Options& o) {
+  CycleTiming t = o.timing == "thesis" ? thesis_cycle_timing() : joint_limit_cycle_timing();
+  t.grasp_timing = o.grasp == "event" ? GraspTiming::OnEvent : GraspTiming::Fixed;
+  t.box_swap_time = o.box_swap;
+  return t;
+}
+
+std::unique_ptr<DispatchPolicy> make_policy(const std::string& name) {
+  if (name == "round_robin") return std::make_unique<RoundRobinDispatch>();
+  if (name == "first_reachable") return std::make_unique<FirstReachableDispatch>();
+  return std::make_unique<LookaheadDispatch>();
+}
+
+/// The UR10 with the cell's tool, and reachability of a tool point in frame-A orientation.
+struct Ur10Reach {
+  UrInverseKinematicsd ik;
+  Matrix3<double> R_A;
+  explicit Ur10Reach(double tool_length) : ik(ur10<double>()) {
+    Posed flange_T_tool = Posed::Identity();
+    flange_T_tool.translation() = Vector3<double>(0, 0, tool_length);
+    ik.set_tool(flange_T_tool);
+    R_A = *frame_a_rotation(Vector3<double>(0, 1, 0));
+  }
+  bool operator()(const Vector3<double>& tcp) const {
+    Posed T = Posed::Identity();
+    T.linear() = R_A;
+    T.translation() = tcp;
+    return !ik.solve(T).empty();
+  }
+  bool reachable(const Posed& T) const { return !ik.solve(T).empty(); }
+};
+
+/// Joint-space (movej) time at the UR10's joint limits and 5 rad/s² (the cell's joint-limit
+/// table, docs/cell-sim.md) from joints q to the IK solution of T nearest to q.
+struct MovejTime {
+  double duration = 0;
+  Eigen::Matrix<double, 6, 1> q_end;
+  bool ok = false;
+};
+MovejTime movej(const UrInverseKinematicsd& ik, const Eigen::Matrix<double, 6, 1>& q, const Posed& T) {
+  TransferParamsd tp;
+  tp.joint_acceleration = 5.0;
+  tp.sample_period = 0.01;
+  const auto plan = plan_joint_move(ik, q, T, 0.0, TransferTiming::JointLimits, tp);
+  MovejTime m;
+  if (!plan.ok() || plan.q.empty()) return m;
+  m.ok = true;
+  m.duration = plan.duration;
+  m.q_end = plan.q.back();
+  return m;
+}
+
+/// How the two long movejs of the cycle change with the touchdown position u (m along the
+/// belt from the base): P_start (0.40, −0.40, 0.35) m → hover(u), and the top of the lift
+/// (u + follow travel) → the box's first pre-place pose, against the cell simulation's
+/// touchdowns near u = −0.39 m (notch 0 at −0.405 m when planned, 0.9 s before touchdown).
+/// Returns the samples every 50 mm over the span; the unblended movej times (not the
+/// cell's blended ones), used as differences only.
+std::vector<MoveTimeSample> ik_move_extra(double tool_length, const ReachSpan& span, double follow) {
+  const Ur10Reach ur(tool_length);
+  const auto pts = pick_points(PickGeometry{});
+  auto pose = [&](const Vector3<double>& p, const Matrix3<double>& R) {
+    Posed T = Posed::Identity();
+    T.linear() = R;
+    T.translation() = p;
+    return T;
+  };
+  Eigen::Matrix<double, 6, 1> seed;
+  seed << -0.49, -3.15, 1.50, 0.08, -1.57, -2.06;  // P_start joints of the cell (docs/cell-sim.md)
+  const auto q_start = ur.ik.nearest(pose(Vector3<double>(0.40, -0.40, 0.35), ur.R_A), seed);
+  STACKPICK_CHECK(q_start.has_value(), "move_times", "P_start not reachable");
+  const Posed pre = place_poses(InclinedBoxd{}, 0.0).pre_place;
+  auto times = [&](double u) -> std::optional<std::pair<double, double>> {
+    const MovejTime a = movej(ur.ik, *q_start, pose(pts[0].tcp + Vector3<double>(0, u, 0), ur.R_A));
+    if (!a.ok) return std::nullopt;
+    const auto q_lift = ur.ik.nearest(pose(pts[3].tcp + Vector3<double>(0, u + follow, 0), ur.R_A), a.q_end);
+    if (!q_lift) return std::nullopt;
+    const MovejTime b = movej(ur.ik, *q_lift, pre);
+    if (!b.ok) return std::nullopt;
+    return std::make_pair(a.duration, b.duration);
+  };
+  const auto ref = times(-0.39);
+  STACKPICK_CHECK(ref.has_value(), "move_times", "the cell's reference touchdown is not reachable");
+  std::vector<MoveTimeSample> out;
+  for (double u = span.upstream; u <= span.downstream + 1e-9; u += 0.05) {
+    const auto t = times(u);
+    if (!t) continue;
+    out.push_back({u, t->first - ref->first, t->second - ref->second});
+  }
+  return out;
+}
+
+/// Everything fixed by the layout for one belt speed.
+struct Layout {
+  double spacing = 0, sweep_radius = 0;
+  ReachSpan span;
+  std::vector<WorkArea> areas;
+  double detection_position = 0;
+  bool boxes_reachable = true;
+  int box_poses_checked = 0;
+};
+
+Layout make_layout(const Options& o, const CycleTiming& timing, double speed, int arms) {
+  Layout L;
+  const auto chain = ur10<double>();
+  L.sweep_radius = arm_sweep_radius(chain.dh(), 0.08, gripper_reach(o.tool_length));
+  L.spacing = o.spacing > 0 ? o.spacing : std::ceil(2 * L.sweep_radius * 10) / 10;
+  PickGeometry g;
+  const auto pts = pick_points(g);
+  const double follow = speed * timing.follow_time_max();
+  std::optional<ReachSpan> span;
+  if (o.reach == "shell") {
+    span = reach_span(pts, follow, ShellReachable{g.intercept.reach});
+  } else {
+    const Ur10Reach ur(o.tool_length);
+    span = reach_span(pts, follow, ur);
+  }
+  STACKPICK_CHECK(span.has_value(), "reach", "no touchdown position along the belt reaches every pick pose");
+  L.span = *span;
+  for (int k = 0; k < arms; ++k)
+    L.areas.push_back(make_work_area(k * L.spacing, L.span, speed, timing.lead_time));
+  // The camera sees the stacks 0.5 m before the first arm can plan for them (ours).
+  L.detection_position = L.areas.front().plan_start(speed) - 0.5;
+  // Each arm's own box (the cell's InclinedBox in the arm's frame) in reach: pre-place
+  // and place poses for every filled length of a box of 5 stacks.
+  const Ur10Reach ur(o.tool_length);
+  BoxFilld fill;
+  for (int k = 0; k <= timing.stacks_per_box - 1; ++k) {
+    const PlacePosesd p =
+        place_poses(fill.box(), std::min(fill.box().length, k * 0.155 * fill.box().packing_ratio));
+    L.boxes_reachable = L.boxes_reachable && ur.reachable(p.pre_place) && ur.reachable(p.place);
+    L.box_poses_checked += 2;
+  }
+  return L;
+}
+
+struct RunResult {
+  Options o;
+  double speed = 0;
+  int arms = 0;
+  StackCounts counts;
+  std::vector<int> packed;
+  std::vector<double> utilisation, mean_wait, mean_u, mean_cycle;
+  double end_time = 0;
+  std::vector<ArmCycle> cycles;
+  std::vector<BeltStack> stacks;
+  Layout layout;
+  std::vector<MoveTimeSample> move_extra;
+  double wall_s = 0;
+};
+
+template <typename Progress>
+RunResult run_line(const Options& o, double speed, int arms, Progress&& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunResult r;
+  r.o = o;
+  r.speed = speed;
+  r.arms = arms;
+  CycleTiming timing = make_timing(o);
+  r.layout = make_layout(o, timing, speed, arms);
+  if (o.move_times == "ik")
+    timing.move_extra = ik_move_extra(o.tool_length, r.layout.span, speed * timing.follow_time_max());
+  r.move_extra = timing.move_extra;
+  std::vector<std::unique_ptr<LineArm>> arm_models;
+  for (int k = 0; k < arms; ++k)
+    arm_models.push_back(std::make_unique<TimedArm>(r.layout.areas[static_cast<std::size_t>(k)], timing,
+                                                    o.seed * 7919 + static_cast<std::uint64_t>(k), k));
+  PackingLine line(std::move(arm_models), make_policy(o.policy));
+  ConveyorEstimated conv;
+  conv.velocity = Vector3<double>(0, speed, 0);
+  detail::SplitMix64 gaps{o.seed * 104729 + 17};
+  const double thickness = 0.155;  // 200 × 0.775 mm
+  double s_next = 0;               // belt travel before the next notch reaches the camera
+  int n = 0;
+  const int expected = static_cast<int>(o.duration * speed / (thickness + o.gaps)) + 1;
+  for (;;) {
+    const double t = s_next / speed;
+    if (t > o.duration) break;
+    line.detect(r.layout.detection_position, t, conv, thickness);
+    ++n;
+    if (n % 100 == 0) progress(n, expected);
+    s_next += thickness + (o.gaps > 0 ? 2 * o.gaps * gaps.uniform() : 0.0);
+  }
+  line.advance(o.duration);
+  r.end_time = line.finish();
+  r.counts = line.counts();
+  r.cycles = line.cycles();
+  r.stacks = line.queue().stacks();
+  r.packed.assign(static_cast<std::size_t>(arms), 0);
+  r.utilisation.assign(static_cast<std::size_t>(arms), 0);
+  r.mean_wait.assign(static_cast<std::size_t>(arms), 0);
+  r.mean_u.assign(static_cast<std::size_t>(arms), 0);
+  r.mean_cycle.assign(static_cast<std::size_t>(arms), 0);
+  std::vector<double> prev_free(static_cast<std::size_t>(arms), 0.0);
+  std::vector<int> n_cycles(static_cast<std::size_t>(arms), 0);
+  for (const ArmCycle& c : r.cycles) {
+    const auto a = static_cast<std::size_t>(c.arm);
+    ++r.packed[a];
+    r.utilisation[a] += std::max(0.0, std::min(c.free_time, o.duration) - std::min(c.plan_time, o.duration));
+    r.mean_wait[a] += std::max(0.0, c.plan_time - prev_free[a]);
+    prev_free[a] = c.free_time;
+    r.mean_u[a] += c.touchdown_position - r.layout.areas[a].arm_position;
+    r.mean_cycle[a] += c.free_time - c.plan_time;
+    ++n_cycles[a];
+  }
+  for (std::size_t a = 0; a < r.packed.size(); ++a) {
+    r.utilisation[a] /= o.duration;
+    if (n_cycles[a])
+      r.mean_wait[a] /= n_cycles[a], r.mean_u[a] /= n_cycles[a], r.mean_cycle[a] /= n_cycles[a];
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+json run_json(const RunResult& r) {
+  json per_arm = json::array();
+  for (std::size_t a = 0; a < r.packed.size(); ++a)
+    per_arm.push_back({{"packed", r.packed[a]},
+                       {"utilisation", r.utilisation[a]},
+                       {"mean_wait_s", r.mean_wait[a]},
+                       {"mean_touchdown_u_m", r.mean_u[a]},
+                       {"mean_cycle_s", r.mean_cycle[a]},
+                       {"work_area",
+                        {{"arm_position", r.layout.areas[a].arm_position},
+                         {"upstream", r.layout.areas[a].upstream},
+                         {"allocation", r.layout.areas[a].allocation},
+                         {"exit", r.layout.areas[a].exit}}}});
+  const CycleTiming t = make_timing(r.o);
+  return {{"arms", r.arms},
+          {"belt_speed", r.speed},
+          {"policy", r.o.policy},
+          {"duration_s", r.o.duration},
+          {"gaps_mean_m", r.o.gaps},
+          {"grasp", to_string(t.grasp_timing)},
+          {"timing", r.o.timing},
+          {"move_times", r.o.move_times},
+          {"cycle_time_s", t.cycle_time()},
+          {"stack_period_s", stack_period(0.155, r.speed)},
+          {"bound", arms_bound(t.cycle_time(), stack_period(0.155, r.speed))},
+          {"stacks_supplied", r.counts.supplied},
+          {"stacks_packed", r.counts.packed},
+          {"packed_fraction", r.counts.supplied ? double(r.counts.packed) / r.counts.supplied : 0.0},
+          {"stacks_missed", r.counts.missed()},
+          {"stacks_skipped", r.counts.skipped},
+          {"stacks_passed_out", r.counts.passed_out},
+          {"spacing_m", r.layout.spacing},
+          {"sweep_radius_m", r.layout.sweep_radius},
+          {"reach_span_m", {r.layout.span.upstream, r.layout.span.downstream}},
+          {"boxes_reachable", r.layout.boxes_reachable},
+          {"last_resolved_s", r.end_time},
+          {"per_arm", per_arm}};
+}
+
+void write_plots(const RunResult& r, const std::string& out) {
+  using cellsim::Plot;
+  using cellsim::Series;
+  const char* colors[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728",
+                          "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"};
+  {  // packed vs supplied
+    Plot p{"Stacks supplied and packed", "time (s)", "stacks", {}, false, 760, 460};
+    Series sup{"supplied", "#7f7f7f", {}, {}, true}, pk{"packed", "#1f77b4", {}, {}, false};
+    std::vector<double> det, pkt;
+    for (const auto& s : r.stacks) {
+      det.push_back(s.detection_time);
+      if (s.fate == StackFate::Packed) pkt.push_back(s.resolved_time);
+    }
+    std::sort(det.begin(), det.end());
+    std::sort(pkt.begin(), pkt.end());
+    for (std::size_t i = 0; i < det.size(); ++i) sup.x.push_back(det[i]), sup.y.push_back(double(i + 1));
+    for (std::size_t i = 0; i < pkt.size(); ++i) pk.x.push_back(pkt[i]), pk.y.push_back(double(i + 1));
+    p.series = {sup, pk};
+    cellsim::write_svg(p, out + "/packed_vs_supplied.svg");
+  }
+  {  // busy / idle timeline, arm k at y = k (busy: k + 0.8), first 600 s
+    Plot p{"Arm busy (high) / idle (low), first 600 s", "time (s)", "arm", {}, false, 760, 460};
+    for (int a = 0; a < r.arms; ++a) {
+      Series s{"arm " + std::to_string(a), colors[a % 8], {0}, {double(a)}, false};
+      for (const auto& c : r.cycles) {
+        if (c.arm != a || c.plan_time > 600) continue;
+        s.x.insert(s.x.end(), {c.plan_time, c.plan_time, c.free_time, c.free_time});
+        s.y.insert(s.y.end(), {double(a), a + 0.8, a + 0.8, double(a)});
+      }
+      s.x.push_back(600), s.y.push_back(a);
+      p.series.push_back(s);
+    }
+    cellsim::write_svg(p, out + "/arm_timeline.svg");
+  }
+  {  // where along the belt: touchdown positions per arm, losses, 50 mm bins
+    Plot p{"Where stacks were picked (touchdown) or lost",
+           "belt position (m)",
+           "stacks per 50 mm",
+           {},
+           false,
+           760,
+           460};
+    double lo = r.layout.areas.front().plan_start(r.speed) - 0.2, hi = r.layout.areas.back().exit + 0.2;
+    const int bins = static_cast<int>((hi - lo) / 0.05) + 1;
+    auto hist = [&](auto pred, auto pos) {
+      std::vector<double> h(static_cast<std::size_t>(bins), 0.0);
+      for (const auto& s : r.stacks)
+        if (pred(s)) {
+          const int b = static_cast<int>((pos(s) - lo) / 0.05);
+          if (b >= 0 && b < bins) h[static_cast<std::size_t>(b)] += 1;
+        }
+      return h;
+    };
+    for (int a = 0; a < r.arms; ++a) {
+      const auto h = hist([a](const BeltStack& s) { return s.fate == StackFate::Packed && s.arm == a; },
+                          [](const BeltStack& s) { return s.touchdown_position; });
+      Series s{"arm " + std::to_string(a), colors[a % 8], {}, {}, false};
+      for (int b = 0; b < bins; ++b)
+        s.x.push_back(lo + 0.05 * (b + 0.5)), s.y.push_back(h[static_cast<std::size_t>(b)]);
+      p.series.push_back(s);
+    }
+    const auto h = hist(
+        [](const BeltStack& s) { return s.fate == StackFate::Skipped || s.fate == StackFate::PassedOut; },
+        [](const BeltStack& s) { return s.position(s.resolved_time); });
+    Series lost{"lost", "#000000", {}, {}, true};
+    for (int b = 0; b < bins; ++b)
+      lost.x.push_back(lo + 0.05 * (b + 0.5)), lost.y.push_back(h[static_cast<std::size_t>(b)]);
+    p.series.push_back(lost);
+    cellsim::write_svg(p, out + "/pick_positions.svg");
+  }
+}
+
+std::string run_markdown(const RunResult& r) {
+  std::ostringstream m;
+  char b[512];
+  const CycleTiming t = make_timing(r.o);
+  std::snprintf(
+      b, sizeof b,
+      "## %d arms at %.3f m/s, policy %s\n\n%.0f s of supply, %s line (mean gap %.3f m), grasp %s, cycle "
+      "%.2f s (%s timing), stack period %.2f s, bound ceil(cycle / period) = %d arms.\n\n",
+      r.arms, r.speed, r.o.policy.c_str(), r.o.duration, r.o.gaps > 0 ? "gapped" : "continuous", r.o.gaps,
+      to_string(t.grasp_timing), t.cycle_time(), r.o.timing.c_str(), stack_period(0.155, r.speed),
+      arms_bound(t.cycle_time(), stack_period(0.155, r.speed)));
+  m << b;
+  std::snprintf(b, sizeof b,
+                "| supplied | packed | packed (%%) | skipped | passed out |\n|---|---|---|---|---|\n| %d | "
+                "%d | %.2f | %d "
+                "| %d |\n\n",
+                r.counts.supplied, r.counts.packed,
+                r.counts.supplied ? 100.0 * r.counts.packed / r.counts.supplied : 0.0, r.counts.skipped,
+                r.counts.passed_out);
+  m << b;
+  m << "| arm | base at (m) | work area: upstream / allocation / exit (m) | packed | utilisation (%) | mean "
+       "wait (s) "
+       "| mean touchdown from the base (m) | mean cycle (s) |\n|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t a = 0; a < r.packed.size(); ++a) {
+    const WorkArea& w = r.layout.areas[a];
+    std::snprintf(b, sizeof b, "| %zu | %.2f | %.3f / %.3f / %.3f | %d | %.1f | %.2f | %+.3f | %.2f |\n", a,
+                  w.arm_position, w.upstream, w.allocation, w.exit, r.packed[a], 100 * r.utilisation[a],
+                  r.mean_wait[a], r.mean_u[a], r.mean_cycle[a]);
+    m << b;
+  }
+  std::snprintf(
+      b, sizeof b,
+      "\nLayout: arms %.1f m apart (spacing rule: 2 × sweep radius %.3f m = %.3f m); reach span of the "
+      "touchdown (%s) [%.3f, %.3f] m around each base; each arm's box: %d pre-place/place poses %s by "
+      "UR10 IK.\n\n",
+      r.layout.spacing, r.layout.sweep_radius, 2 * r.layout.sweep_radius,
+      r.o.reach == "shell" ? "reach shell" : "UR10 IK", r.layout.span.upstream, r.layout.span.downstream,
+      r.layout.box_poses_checked, r.layout.boxes_reachable ? "all reachable" : "NOT all reachable");
+  m << b;
+  if (!r.move_extra.empty()) {
+    m << "Move times against the touchdown position (UR10 IK, movej at the joint limits and 5 rad/s², "
+         "relative to "
+         "the cell's touchdowns at u = -0.39 m):\n\n| u (m) | approach extra (s) | transfer extra (s) "
+         "|\n|---|---|---|\n";
+    for (const auto& e : r.move_extra) {
+      std::snprintf(b, sizeof b, "| %.2f | %+.3f | %+.3f |\n", e.u, e.approach_extra, e.transfer_extra);
+      m << b;
+    }
+    m << "\n";
+  }
+  return m.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "stackpick-line-sim: several UR10 arms along one belt packing a continuous envelope line "
+      "(docs/line.md).\n"
+      "Each arm is the timed model of the cell simulation's cycle; a dispatcher assigns the stacks; every "
+      "stack\n"
+      "ends packed, skipped or passed out. Writes report.md, report.json and SVG plots into --out."};
+  Options o;
+  std::string out = "line-sim-output";
+  bool size = false;
+  app.add_option("--arms", o.arms, "arms on the line")->check(CLI::Range(1, 12))->capture_default_str();
+  app.add_option("--speed", o.speed, "belt speed (m/s)")
+      ->check(CLI::Range(0.003, 0.2))
+      ->capture_default_str();
+  app.add_option("--policy", o.policy, "dispatch policy")
+      ->check(CLI::IsMember({"round_robin", "first_reachable", "lookahead"}))
+      ->capture_default_str();
+  app.add_option("--duration", o.duration,
+                 "simulated seconds of supply (the line then runs on until every stack is resolved)")
+      ->check(CLI::Range(1.0, 1e6))
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "seed of the gaps and the grasp times")->capture_default_str();
+  app.add_option("--gaps", o.gaps,
+                 "mean gap between stacks (m), uniform in [0, 2 mean]; 0: a continuous line")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  app.add_option("--grasp", o.grasp,
+                 "grasp phase: fixed 2 s, or event (gripper closes in 1-2 s, drawn per pick)")
+      ->check(CLI::IsMember({"fixed", "event"}))
+      ->capture_default_str();
+  app.add_option("--timing", o.timing,
+                 "phase durations: the cell simulation's joint-limit (21.07 s) or thesis (44.62 s) table")
+      ->check(CLI::IsMember({"joint_limit", "thesis"}))
+      ->capture_default_str();
+  app.add_option("--box-swap", o.box_swap,
+                 "s a full box is unavailable after the jaw leaves it (0: swapped without stopping)")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--spacing", o.spacing, "m between arm bases (default: the spacing rule, 2 x sweep radius)")
+      ->check(CLI::Range(0.0, 100.0));
+  app.add_option("--reach", o.reach, "work-area reach from the UR10 IK or the intercept's reach shell")
+      ->check(CLI::IsMember({"ik", "shell"}))
+      ->capture_default_str();
+  app.add_option("--move-times", o.move_times,
+                 "none: moves take the cell's times wherever the touchdown is; ik: the movejs to the hover "
+                 "pose and to "
+                 "the box timed from UR10 IK against the touchdown position")
+      ->check(CLI::IsMember({"none", "ik"}))
+      ->capture_default_str();
+  app.add_option("--out", out, "output folder (created)")->capture_default_str();
+  app.add_flag("--size", size,
+               "sizing table: fewest arms packing 100 % for one hour at each thesis speed, and the "
+               "highest speed each arm count sustains");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  const auto t_start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  };
+  try {
+    std::filesystem::create_directories(out);
+    const CycleTiming timing = make_timing(o);
+    validate(timing);
+    if (o.spacing > 0) {
+      const double rule = 2 * arm_sweep_radius(ur10<double>().dh(), 0.08, gripper_reach(o.tool_length));
+      if (o.spacing < rule)
+        std::fprintf(stderr,
+                     "stackpick-line-sim: warning: --spacing %.2f m is below the spacing rule %.3f m: the "
+                     "arms' swept volumes may meet\n",
+                     o.spacing, rule);
+    }
+    json report;
+    std::ostringstream md;
+    md << "# stackpick-line-sim report\n\n";
+    if (!size) {
+      auto progress = [&](int n, int expected) {
+        const double el = elapsed();
+        std::fprintf(stderr, "[line %d arms, %.3f m/s, %s] %d/%d stacks, %.1f s elapsed, ETA %.1f s\n",
+                     o.arms, o.speed, o.policy.c_str(), n, expected, el, el / n * std::max(0, expected - n));
+      };
+      const RunResult r = run_line(o, o.speed, o.arms, progress);
+      report["runs"] = json::array({run_json(r)});
+      md << run_markdown(r);
+      write_plots(r, out);
+      md << "Plots: `packed_vs_supplied.svg`, `arm_timeline.svg`, `pick_positions.svg`.\n";
+    } else {
+      // Sizing: continuous line, one simulated hour per run.
+      Options so = o;
+      so.duration = 3600;
+      so.gaps = 0;
+      const double cycle = timing.cycle_time();
+      json sizing = json::array();
+      md << "## Sizing (continuous line, one simulated hour, policy " << so.policy << ", grasp "
+         << to_string(timing.grasp_timing) << ", cycle " << cycle << " s)\n\n"
+         << "| belt (m/s) | stack period (s) | bound ceil(cycle / period) | arms needed | packed with one "
+            "arm fewer (%) |\n"
+         << "|---|---|---|---|---|\n";
+      const int runs_expected = 5 * 4 + 5 * 14;
+      int runs = 0;
+      auto tick = [&](const char* what) {
+        ++runs;
+        const double el = elapsed();
+        std::fprintf(stderr, "[sizing] %s: %d/%d runs, %.1f s elapsed, ETA %.1f s\n", what, runs,
+                     runs_expected, el, el / runs * std::max(0, runs_expected - runs));
+      };
+      auto none = [](int, int) {};
+      for (double v : kSpeeds) {
+        const int bound = arms_bound(cycle, stack_period(0.155, v));
+        int needed = -1;
+        double fewer = 100.0;
+        for (int n = 1; n <= bound + 4; ++n) {
+          const RunResult r = run_line(so, v, n, none);
+          tick("arms needed");
+          if (r.counts.missed() == 0 && r.counts.packed == r.counts.supplied) {
+            needed = n;
+            break;
+          }
+          fewer = 100.0 * r.counts.packed / r.counts.supplied;
+        }
+        char b[256];
+        std::snprintf(b, sizeof b, "| %.3f | %.2f | %d | %d | %.1f |\n", v, stack_period(0.155, v), bound,
+                      needed, fewer);
+        md << b;
+        std::printf("speed %.3f m/s: period %.2f s, bound %d, arms needed %d\n", v, stack_period(0.155, v),
+                    bound, needed);
+        sizing.push_back({{"speed", v}, {"arms_needed", needed}, {"bound", bound}});
+      }
+      md << "\n| arms | highest speed packing 100 % for an hour (m/s) | bound arms · 0.155 / cycle (m/s) "
+            "|\n|---|---|---|\n";
+      json sustain = json::array();
+      for (int n = 1; n <= 5; ++n) {
+        double lo = 0.003, hi = 0.05;
+        for (int it = 0; it < 14; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          const RunResult r = run_line(so, mid, n, none);
+          tick("highest speed");
+          (r.counts.missed() == 0 ? lo : hi) = mid;
+        }
+        char b[256];
+        std::snprintf(b, sizeof b, "| %d | %.4f | %.4f |\n", n, lo, max_speed_bound(n, cycle));
+        md << b;
+        std::printf("%d arms: highest speed %.4f m/s (bound %.4f m/s)\n", n, lo, max_speed_bound(n, cycle));
+        sustain.push_back({{"arms", n}, {"max_speed", lo}, {"bound", max_speed_bound(n, cycle)}});
+      }
+      report["sizing"] = sizing;
+      report["max_speed"] = sustain;
+      report["policy"] = so.policy;
+    }
+    char b[128];
+    std::snprintf(b, sizeof b, "\nWall time %.1f s.\n", elapsed());
+    md << b;
+    std::ofstream(out + "/report.json") << report.dump(2) << "\n";
+    std::ofstream(out + "/report.md") << md.str();
+    std::cout << md.str();
+    std::fprintf(stderr, "stackpick-line-sim: wrote %s/report.md, report.json in %.1f s\n", out.c_str(),
+                 elapsed());
+  } catch (const std::exception& e) {
+    std::cerr << "stackpick-line-sim: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}

@@ -71,31 +71,37 @@ struct Summary {
   double box_error_mm = 0, notch_error_mm = 0, notch_along_mm = 0, notch_max_mm = 0, velocity_error_pct = 0;
   double thickness_error_mm = 0;
   double final_box_error_mm = 0;
-  std::array<double, 21> state_time{};
-  std::array<double, 21> state_bound{};
+  std::array<double, kCycleStateCount> state_time{};
+  std::array<double, kCycleStateCount> state_bound{};
 };
 
-const char* kStateNames[21] = {"idle",
-                               "to P_start (1, 17)",
-                               "waiting for a stack (2-4)",
-                               "to hover (6)",
-                               "wait to descend (7)",
-                               "descend (7)",
-                               "probe (9)",
-                               "slice (10)",
-                               "move down (11)",
-                               "slide notch (12)",
-                               "grasp (13)",
-                               "lift (13)",
-                               "to pre-place (14)",
-                               "into the box (15)",
-                               "release (16)",
-                               "zig-zag retract (16)",
-                               "out of the box (16)",
-                               "recover: open",
-                               "recover: lift",
-                               "finished",
-                               "fault"};
+/// The report's name of a state's step (thesis chapter 5 step numbers from traits()).
+std::string step_name(CycleState st) {
+  const char* name = to_string(st);
+  switch (st) {
+    case CycleState::MovingToStart: name = "to P_start"; break;
+    case CycleState::WaitingForStack: name = "waiting for a stack"; break;
+    case CycleState::MovingToHover: name = "to hover"; break;
+    case CycleState::WaitingToDescend: name = "wait to descend"; break;
+    case CycleState::Descending: name = "descend"; break;
+    case CycleState::Probing: name = "probe"; break;
+    case CycleState::Slicing: name = "slice"; break;
+    case CycleState::MovingDown: name = "move down"; break;
+    case CycleState::SlidingNotch: name = "slide notch"; break;
+    case CycleState::Grasping: name = "grasp"; break;
+    case CycleState::Lifting: name = "lift"; break;
+    case CycleState::MovingToPrePlace: name = "to pre-place"; break;
+    case CycleState::MovingToPlace: name = "into the box"; break;
+    case CycleState::Releasing: name = "release"; break;
+    case CycleState::ZigzagRetract: name = "zig-zag retract"; break;
+    case CycleState::LeavingBox: name = "out of the box"; break;
+    case CycleState::RecoveringOpen: name = "recover: open"; break;
+    case CycleState::RecoveringLift: name = "recover: lift"; break;
+    default: break;
+  }
+  const std::string step = traits(st).step;
+  return step.empty() ? std::string(name) : std::string(name) + " (" + step + ")";
+}
 
 Summary summarise(const RunResult& r) {
   Summary s;
@@ -114,7 +120,7 @@ Summary summarise(const RunResult& r) {
     s.wait += a.wait_for_stack;
     s.box_error_mm += 1e3 * std::abs(a.gap_error);
     s.final_box_error_mm = 1e3 * a.box_error;
-    for (std::size_t k = 0; k < 21; ++k)
+    for (std::size_t k = 0; k < kCycleStateCount; ++k)
       s.state_time[k] += a.state_time[k], s.state_bound[k] += a.state_bound[k];
   }
   s.placed = n;
@@ -475,16 +481,21 @@ int main(int argc, char** argv) {
        << "Bound: a move at infinite joint acceleration, max_i |Δq_i| / v_max,i (no path is faster); servo, "
        << "gripper and zig-zag steps at their fixed durations; waits 0.\n\n"
        << "| step (thesis ch. 5) | thesis timing | joint-limit timing | bound |\n|---|---|---|---|\n";
-    const bool move_state[21] = {false, true, false, true,  false, true, false, false, false, false, false,
-                                 true,  true, true,  false, false, true, false, true,  false, false};
     double ta = 0, tb = 0, tc = 0;
-    for (std::size_t k = 1; k < 19; ++k) {
-      if (k == 2) continue;
-      const double bound = move_state[k] ? b.state_bound[k] : (k == 4 ? 0.0 : b.state_time[k]);
+    for (std::size_t k = 0; k < kCycleStateCount; ++k) {
+      const CycleState st = static_cast<CycleState>(k);
+      // the cycle's steps: every state but the bookkeeping ones and the perception wait (reported below)
+      if (st == CycleState::Idle || st == CycleState::WaitingForStack || st == CycleState::Finished ||
+          st == CycleState::Fault)
+        continue;
+      const MotionKind kind = traits(st).motion;
+      const bool move_state = kind == MotionKind::Transfer || kind == MotionKind::Line;
+      const double bound =
+          move_state ? b.state_bound[k] : (st == CycleState::WaitingToDescend ? 0.0 : b.state_time[k]);
       ta += a.state_time[k];
       tb += b.state_time[k];
       tc += bound;
-      md << "| " << kStateNames[k] << " | " << f(a.state_time[k], 2) << " | "
+      md << "| " << step_name(st) << " | " << f(a.state_time[k], 2) << " | "
          << (fast ? f(b.state_time[k], 2) : "–") << " | " << (fast ? f(bound, 2) : "–") << " |\n";
     }
     md << "| **cycle** (pick + place) | " << f(ta, 2) << " | " << (fast ? f(tb, 2) : "–") << " | "

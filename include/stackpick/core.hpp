@@ -1,13 +1,18 @@
 /**
  * @file
  * @brief Umbrella header of stackpick::core (Eigen only): errors, geometry, motion,
- * kinematics, servo, planning, tracking, pick and packing. Never includes OpenCV.
+ * kinematics, servo, planning, tracking, pick, packing and execution. Never includes OpenCV.
  */
 #pragma once
 
 #include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
+#include "stackpick/execution/interfaces.hpp"
+#include "stackpick/execution/motion_executor.hpp"
+#include "stackpick/execution/recorded.hpp"
+#include "stackpick/execution/simulated.hpp"
+#include "stackpick/execution/types.hpp"
 #include "stackpick/geometry/adjoint.hpp"
 #include "stackpick/geometry/pose.hpp"
 #include "stackpick/geometry/se3.hpp"

@@ -16,15 +16,26 @@
  * only by time (time ≥ wait_until); a completion report for it is ignored. A pick that fails (the notch missed, the stack
  * dropped) is reported as `failed_command = id` of the command during which it was
  * noticed. The state table is in docs/pick.md.
+ *
+ * Every motion command states its intent (MotionKind: a free-space transfer that may go
+ * joint-space, a line that must stay straight, a servo phase in a frame), its deadline
+ * and its blend allowance, and the cycle publishes the chain of moves it has planned
+ * ahead (MotionChain: lift → pre-place → into the box; out of the box → P_start; hover →
+ * descent), so an executor (execution/motion_executor.hpp) can blend them without
+ * reconstructing the cycle's next goals. A robot stop (RobotState::stopped) puts the
+ * cycle in Fault; resume() recovers from there.
  */
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <cstddef>
 #include <cmath>
 #include <cstdint>
 #include <optional>
 
 #include "stackpick/core/scalar.hpp"
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/packing/envelope.hpp"
 #include "stackpick/packing/inclined_box.hpp"
@@ -88,6 +99,63 @@ inline const char* to_string(CycleState s) noexcept {
   return "unknown";
 }
 
+/// Number of CycleState values (they run from 0 to Fault).
+inline constexpr std::size_t kCycleStateCount = static_cast<std::size_t>(CycleState::Fault) + 1;
+
+/// What a motion command asks of the executor.
+enum class MotionKind {
+  None,      ///< no motion (hold, gripper, wait)
+  Transfer,  ///< free-space move to a pose: a joint-space move (UR movej) is allowed
+  Line,      ///< a straight line of the tool point that must stay straight (between stacks, in the box)
+  Servo,     ///< velocity control: a constant twist in a frame for a duration
+};
+
+/// A short name for logs ("transfer", "line", ...).
+inline const char* to_string(MotionKind k) noexcept {
+  switch (k) {
+    case MotionKind::None: return "none";
+    case MotionKind::Transfer: return "transfer";
+    case MotionKind::Line: return "line";
+    case MotionKind::Servo: return "servo";
+  }
+  return "unknown";
+}
+
+/// What is known about a state without running the machine (reports, executors).
+struct CycleStateTraits {
+  MotionKind motion = MotionKind::None;  ///< the kind of move the state commands
+  bool in_pick = false;                  ///< a failure in this state is a failed pick (retried)
+  const char* step = "";                 ///< the thesis step(s) it executes (chapter 5), e.g. "1, 17"
+};
+
+/// The traits of @p s (the table of docs/pick.md).
+inline constexpr CycleStateTraits traits(CycleState s) noexcept {
+  switch (s) {
+    case CycleState::MovingToStart: return {MotionKind::Transfer, false, "1, 17"};
+    case CycleState::WaitingForStack: return {MotionKind::None, false, "2-4"};
+    case CycleState::MovingToHover: return {MotionKind::Transfer, true, "6"};
+    case CycleState::WaitingToDescend: return {MotionKind::None, true, "7"};
+    case CycleState::Descending: return {MotionKind::Line, true, "7"};
+    case CycleState::Probing: return {MotionKind::Servo, true, "9"};
+    case CycleState::Slicing: return {MotionKind::Servo, true, "10"};
+    case CycleState::MovingDown: return {MotionKind::Servo, true, "11"};
+    case CycleState::SlidingNotch: return {MotionKind::Servo, true, "12"};
+    case CycleState::Grasping: return {MotionKind::Servo, true, "13"};
+    case CycleState::Lifting: return {MotionKind::Line, true, "13"};
+    case CycleState::MovingToPrePlace: return {MotionKind::Transfer, true, "14"};
+    case CycleState::MovingToPlace: return {MotionKind::Line, true, "15"};
+    case CycleState::Releasing: return {MotionKind::None, false, "16"};
+    case CycleState::ZigzagRetract: return {MotionKind::Servo, false, "16"};
+    case CycleState::LeavingBox: return {MotionKind::Line, false, "16"};
+    case CycleState::RecoveringLift: return {MotionKind::Line, false, ""};
+    case CycleState::Idle:
+    case CycleState::RecoveringOpen:
+    case CycleState::Finished:
+    case CycleState::Fault: return {MotionKind::None, false, ""};
+  }
+  return {};
+}
+
 /// What the integrator is asked to do.
 enum class CommandType {
   None,        ///< hold still (waiting for a stack)
@@ -115,6 +183,8 @@ enum class CycleEvent {
   StackPlaced,       ///< a stack was released in the box; filled length updated
   BoxFull,           ///< the box is completely filled
   RetriesExhausted,  ///< max_consecutive_failures reached: Fault
+  RobotStopped,      ///< the robot reported a protective or emergency stop: Fault until resume()
+  Resumed,           ///< resume() after a stop: the cycle recovers (see PickCycle::resume())
 };
 
 /// A short name for logs.
@@ -131,9 +201,45 @@ inline const char* to_string(CycleEvent e) noexcept {
     case CycleEvent::StackPlaced: return "stack placed";
     case CycleEvent::BoxFull: return "box full";
     case CycleEvent::RetriesExhausted: return "retries exhausted";
+    case CycleEvent::RobotStopped: return "robot stopped";
+    case CycleEvent::Resumed: return "resumed";
   }
   return "unknown";
 }
+
+/// One move of the chain the cycle has planned ahead (MotionChain).
+template <typename Scalar_>
+struct MotionIntent {
+  using Scalar = Scalar_;
+  CycleState state = CycleState::Idle;           ///< the state that will command it
+  MotionKind kind = MotionKind::None;            ///< Transfer or Line
+  Pose<Scalar> goal = Pose<Scalar>::Identity();  ///< world_T_tool at its end
+  Scalar duration = Scalar(0);                   ///< s, the cycle's timing of it (distance / speed)
+  /// s, absolute: the move must have ended by then (< 0: no deadline)
+  Scalar deadline = Scalar(-1);
+  /// the move must end exactly at its deadline (the descent touches down at t1)
+  bool exact = false;
+  /// m, the executor may blend it into the next move of the chain inside this sphere
+  /// around its goal (0: stop at the goal)
+  Scalar blend_radius = Scalar(0);
+};
+
+/// Maximum moves in a MotionChain (lift → pre-place → into the box).
+inline constexpr int kMaxChainMoves = 3;
+
+/**
+ * @brief The moves the cycle will command next, in order, as far as they are known when
+ * the first is commanded: after the grasp lift → pre-place → into the box, after the
+ * zig-zag out of the box → P_start, before the descent hover → down. Every other move
+ * is a chain of one. The first move is the command that published it.
+ */
+template <typename Scalar_>
+struct MotionChain {
+  using Scalar = Scalar_;
+  std::uint32_t id = 0;                                      ///< changes with every new chain (0: none yet)
+  int count = 0;                                             ///< moves in use
+  std::array<MotionIntent<Scalar>, kMaxChainMoves> moves{};  ///< moves[0 .. count)
+};
 
 /// One command. Fields not used by its type keep their defaults.
 template <typename Scalar_>
@@ -142,8 +248,15 @@ struct CycleCommand {
   std::uint32_t id = 0;                  ///< changes with every new command (0: none issued yet)
   CommandType type = CommandType::None;  ///< what to do
   Scalar issued_at = Scalar(0);          ///< s, time of the step() that issued it
+  MotionKind motion = MotionKind::None;  ///< MoveLinear: Transfer or Line; ServoTwist: Servo
   LinearMove<Scalar> move;               ///< MoveLinear: start, end, duration
-  TwistSegment<Scalar> servo;  ///< ServoTwist: frame, twist in it, duration (base_twist() for the servo)
+  /// s, absolute: MoveLinear must have ended by then (< 0: none; the descent: t1)
+  Scalar deadline = Scalar(-1);
+  bool exact = false;               ///< MoveLinear must end exactly at its deadline (the descent)
+  Scalar blend_radius = Scalar(0);  ///< m, MoveLinear may blend into the chain's next move (MotionIntent)
+  std::uint32_t chain_id = 0;       ///< MoveLinear: the MotionChain it belongs to
+  int chain_index = -1;             ///< MoveLinear: its position in that chain (-1: none)
+  TwistSegment<Scalar> servo;       ///< ServoTwist: frame, twist in it, duration (base_twist() for the servo)
   GripperAction gripper = GripperAction::None;  ///< applied as the command starts
   Scalar wait_until = Scalar(0);                ///< s, Wait: hold until then
 };
@@ -164,6 +277,10 @@ struct RobotState {
   Pose<Scalar> tool = Pose<Scalar>::Identity();  ///< world_T_tool now (TCP, see intercept.hpp)
   std::uint32_t completed_command = 0;           ///< id of the last command finished
   std::uint32_t failed_command = 0;              ///< id of a command during which the pick failed (0: none)
+  /// the completed command handed over inside a blend: the executor already runs the
+  /// chain's next move (the cycle then issues it at once, without the wait before the descent)
+  bool blending = false;
+  bool stopped = false;  ///< a protective or emergency stop is active (the arm does not move)
 };
 
 /// Everything step() needs.
@@ -183,8 +300,11 @@ struct CycleOutput {
   CycleState state = CycleState::Idle;              ///< state after this step
   CycleEvent event = CycleEvent::None;              ///< what happened in this step
   InterceptStatus intercept = InterceptStatus::Ok;  ///< the last intercept planning result
+  MotionChain<Scalar> chain;  ///< the moves planned ahead (the command is chain.moves[command.chain_index])
 };
 
+STACKPICK_DOUBLE_ALIAS(MotionIntent);
+STACKPICK_DOUBLE_ALIAS(MotionChain);
 STACKPICK_DOUBLE_ALIAS(CycleCommand);
 STACKPICK_DOUBLE_ALIAS(PerceptionInput);
 STACKPICK_DOUBLE_ALIAS(RobotState);
@@ -209,6 +329,14 @@ struct CycleParams {
   Scalar place_speed = Scalar(0.05);   ///< m/s, speed of the move into the box (step 15). Ours.
   Scalar min_move_time = Scalar(0.5);  ///< s, shortest linear move (reorientation). Ours.
   int max_consecutive_failures = 3;    ///< failed picks in a row before Fault. Ours.
+  /// m, blend allowance at the top of the lift (into the move to the pre-place pose).
+  /// 0 (default): stop there, as the thesis's separate linear moves do.
+  Scalar lift_blend_radius = Scalar(0);
+  /// m, blend allowance at the pre-place pose, into and out of the box. Default 0.
+  Scalar box_blend_radius = Scalar(0);
+  /// m, blend allowance at the hover pose (the hover move into the descent). Default 0:
+  /// stop at the hover pose and wait (step 7).
+  Scalar hover_blend_radius = Scalar(0);
 
   /// The default P_start: (0.45, 0, 0.5) m, tool z down, tool y along +y_W.
   static Pose<Scalar> default_start_pose() {
@@ -251,6 +379,9 @@ class PickCycle {
     STACKPICK_CHECK(std::isfinite(p_.min_move_time) && p_.min_move_time >= Scalar(0), "min_move_time",
                     "must be finite and >= 0");
     STACKPICK_CHECK(p_.max_consecutive_failures >= 1, "max_consecutive_failures", "must be >= 1");
+    check_non_negative(p_.lift_blend_radius, "lift_blend_radius");
+    check_non_negative(p_.box_blend_radius, "box_blend_radius");
+    check_non_negative(p_.hover_blend_radius, "hover_blend_radius");
     (void)place_poses(p_.box, Scalar(0), p_.envelope, p_.place);  // checks place params against the box
   }
 
@@ -264,6 +395,21 @@ class PickCycle {
     out.event = CycleEvent::None;
     if (!std::isfinite(in.time) || !detail::all_finite(in.robot.tool.matrix())) {
       out.event = CycleEvent::InvalidInput;
+      return finish(out);
+    }
+    if (in.robot.stopped && state_ != CycleState::Finished && !(state_ == CycleState::Fault && stopped_)) {
+      // a stop overrides everything: remember where, wait in Fault for resume()
+      stopped_from_ = state_ == CycleState::Fault ? stopped_from_ : state_;
+      stopped_ = state_ != CycleState::Fault || stopped_;
+      resume_requested_ = false;
+      state_ = CycleState::Fault;
+      issue(in.time, CommandType::Fault);
+      out.event = CycleEvent::RobotStopped;
+      return finish(out);
+    }
+    if (state_ == CycleState::Fault && stopped_ && resume_requested_ && !in.robot.stopped) {
+      recover(in);
+      out.event = CycleEvent::Resumed;
       return finish(out);
     }
     const bool done = cmd_.id != 0 && in.robot.completed_command == cmd_.id;
@@ -298,7 +444,10 @@ class PickCycle {
         break;
       case CycleState::WaitingForStack: out.event = try_plan(in); break;
       case CycleState::MovingToHover:
-        if (done) {
+        if (done && in.robot.blending) {
+          // the executor blended the hover move into the descent: it is already on its way down
+          descend(in.time);
+        } else if (done) {
           if (in.time > plan_.down_start) {
             out.event = CycleEvent::Late;
             move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
@@ -311,10 +460,7 @@ class PickCycle {
       case CycleState::WaitingToDescend:
         // Only time ends the wait: an integrator that acknowledges every command at once
         // must not make the jaw arrive early.
-        if (in.time >= cmd_.wait_until) {
-          state_ = CycleState::Descending;
-          issue(in.time, CommandType::MoveLinear).move = plan_.down_move;
-        }
+        if (in.time >= cmd_.wait_until) descend(in.time);
         break;
       case CycleState::Descending:
         if (done) servo(in.time, ServoPhase::Probe, CycleState::Probing);
@@ -332,16 +478,26 @@ class PickCycle {
         if (done) servo(in.time, ServoPhase::Grasp, CycleState::Grasping).gripper = GripperAction::Close;
         break;
       case CycleState::Grasping:
-        if (done) lift(in, CycleState::Lifting);
-        break;
-      case CycleState::Lifting:
         if (done) {
+          // the chain lift → pre-place → into the box is known now (nothing changes the fill before the release)
           place_ = fill_.next_place(p_.envelope, p_.place);
-          move_to(in, place_.pre_place, p_.move_speed, CycleState::MovingToPrePlace);
+          Pose<Scalar> up = in.robot.tool;
+          up.translation().z() += p_.lift_height;
+          begin_chain();
+          add_intent(CycleState::Lifting, MotionKind::Line, in.robot.tool, up, p_.move_speed,
+                     p_.lift_blend_radius);
+          add_intent(CycleState::MovingToPrePlace, MotionKind::Transfer, up, place_.pre_place, p_.move_speed,
+                     p_.box_blend_radius);
+          add_intent(CycleState::MovingToPlace, MotionKind::Line, place_.pre_place, place_.place,
+                     p_.place_speed, Scalar(0));
+          lift(in, CycleState::Lifting, false);
         }
         break;
+      case CycleState::Lifting:
+        if (done) move_to(in, place_.pre_place, p_.move_speed, CycleState::MovingToPrePlace, false);
+        break;
       case CycleState::MovingToPrePlace:
-        if (done) move_to(in, place_.place, p_.place_speed, CycleState::MovingToPlace);
+        if (done) move_to(in, place_.place, p_.place_speed, CycleState::MovingToPlace, false);
         break;
       case CycleState::MovingToPlace:
         if (done) {
@@ -359,23 +515,32 @@ class PickCycle {
           retract_frame_ = zigzag_frame(p_.box, place_.place);
           leg_ = 0;
           state_ = CycleState::ZigzagRetract;
-          issue(in.time, CommandType::ServoTwist).servo = zigzag_leg(p_.zigzag, leg_, retract_frame_);
+          CycleCommand<Scalar>& c = issue(in.time, CommandType::ServoTwist);
+          c.motion = MotionKind::Servo;
+          c.servo = zigzag_leg(p_.zigzag, leg_, retract_frame_);
         }
         break;
       case CycleState::ZigzagRetract:
         if (done) {
           if (++leg_ < zigzag_leg_count(p_.zigzag)) {
-            issue(in.time, CommandType::ServoTwist).servo = zigzag_leg(p_.zigzag, leg_, retract_frame_);
+            CycleCommand<Scalar>& c = issue(in.time, CommandType::ServoTwist);
+            c.motion = MotionKind::Servo;
+            c.servo = zigzag_leg(p_.zigzag, leg_, retract_frame_);
           } else {
-            move_to(in, place_.pre_place, p_.move_speed, CycleState::LeavingBox);
+            begin_chain();
+            add_intent(CycleState::LeavingBox, MotionKind::Line, in.robot.tool, place_.pre_place,
+                       p_.move_speed, p_.box_blend_radius);
+            add_intent(CycleState::MovingToStart, MotionKind::Transfer, place_.pre_place, p_.start_pose,
+                       p_.move_speed, Scalar(0));
+            move_to(in, place_.pre_place, p_.move_speed, CycleState::LeavingBox, false);
           }
         }
         break;
       case CycleState::LeavingBox:
-        if (done) move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
+        if (done) move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart, false);
         break;
       case CycleState::RecoveringOpen:
-        if (done) lift(in, CycleState::RecoveringLift);
+        if (done) lift(in, CycleState::RecoveringLift, true);
         break;
       case CycleState::RecoveringLift:
         if (done) move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
@@ -394,20 +559,100 @@ class PickCycle {
   const BoxFill<Scalar>& box_fill() const noexcept { return fill_; }       ///< the bookkeeping
   const InterceptPlan<Scalar>& intercept_plan() const noexcept { return plan_; }  ///< last intercept plan
   const ServoPlan<Scalar>& servo_plan() const noexcept { return servo_; }  ///< servo plan of the current pick
-  const PlacePoses<Scalar>& place() const noexcept { return place_; }  ///< place poses of the current stack
-  const CycleParams<Scalar>& params() const noexcept { return p_; }    ///< the parameters
+  const PlacePoses<Scalar>& place() const noexcept { return place_; }   ///< place poses of the current stack
+  const CycleParams<Scalar>& params() const noexcept { return p_; }     ///< the parameters
+  const MotionChain<Scalar>& chain() const noexcept { return chain_; }  ///< the moves planned ahead
+  /// True while the cycle is in Fault because the robot stopped (resume() can recover).
+  bool stopped() const noexcept { return state_ == CycleState::Fault && stopped_; }
+
+  /**
+   * @brief Asks the cycle to recover from a robot stop once the robot reports it clear
+   * (RobotState::stopped false): the next step() issues the recovery and reports
+   * CycleEvent::Resumed. Interrupted during a pick (hover to the move into the box),
+   * the pick counts as failed (not towards max_consecutive_failures, a stop is not a
+   * bad estimate): open, lift clear, back to P_start. In the box after the release, or
+   * during the release: out of the box to the pre-place pose (the release is repeated
+   * first), then P_start. Anywhere else: back to P_start.
+   * @return false (and nothing changes) unless the cycle is in Fault because of a stop.
+   */
+  bool resume() noexcept {
+    if (!stopped()) return false;
+    resume_requested_ = true;
+    return true;
+  }
 
  private:
-  static bool in_pick(CycleState s) noexcept {
-    return static_cast<int>(s) >= static_cast<int>(CycleState::MovingToHover) &&
-           static_cast<int>(s) <= static_cast<int>(CycleState::MovingToPlace);
-  }
+  static bool in_pick(CycleState s) noexcept { return traits(s).in_pick; }
 
   CycleOutput<Scalar>& finish(CycleOutput<Scalar>& out) const noexcept {
     out.command = cmd_;
     out.state = state_;
     out.intercept = last_status_;
+    out.chain = chain_;
     return out;
+  }
+
+  /// The recovery after a stop (resume()).
+  void recover(const CycleInput<Scalar>& in) noexcept {
+    stopped_ = false;
+    resume_requested_ = false;
+    const CycleState from = stopped_from_;
+    if (in_pick(from) || from == CycleState::RecoveringOpen || from == CycleState::RecoveringLift) {
+      if (in_pick(from)) ++failures_;
+      state_ = CycleState::RecoveringOpen;
+      issue(in.time, CommandType::Gripper).gripper = GripperAction::Open;
+    } else if (from == CycleState::Releasing) {
+      state_ = CycleState::Releasing;
+      issue(in.time, CommandType::Gripper).gripper = GripperAction::Open;
+    } else if (from == CycleState::ZigzagRetract || from == CycleState::LeavingBox) {
+      move_to(in, place_.pre_place, p_.move_speed, CycleState::LeavingBox);
+    } else {
+      move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
+    }
+  }
+
+  void begin_chain() noexcept {
+    const std::uint32_t id = chain_.id + 1;
+    chain_ = MotionChain<Scalar>();
+    chain_.id = id == 0 ? 1 : id;
+  }
+
+  void add_intent(CycleState st, MotionKind kind, const Pose<Scalar>& from, const Pose<Scalar>& goal,
+                  Scalar speed, Scalar blend_radius) noexcept {
+    if (chain_.count >= kMaxChainMoves) return;
+    MotionIntent<Scalar>& m = chain_.moves[static_cast<std::size_t>(chain_.count++)];
+    m.state = st;
+    m.kind = kind;
+    m.goal = goal;
+    m.duration = move_time(from, goal, speed);
+    m.blend_radius = blend_radius;
+  }
+
+  /// The chain's move for @p st (its index), or -1.
+  int chain_index(CycleState st) const noexcept {
+    for (int k = 0; k < chain_.count; ++k)
+      if (chain_.moves[static_cast<std::size_t>(k)].state == st) return k;
+    return -1;
+  }
+
+  /// Fills the motion fields of the MoveLinear command just issued for @p st.
+  void set_motion(CycleCommand<Scalar>& c, CycleState st) noexcept {
+    c.motion = traits(st).motion;
+    c.chain_id = chain_.id;
+    c.chain_index = chain_index(st);
+    if (c.chain_index >= 0) {
+      const MotionIntent<Scalar>& m = chain_.moves[static_cast<std::size_t>(c.chain_index)];
+      c.deadline = m.deadline;
+      c.exact = m.exact;
+      c.blend_radius = m.blend_radius;
+    }
+  }
+
+  void descend(Scalar time) noexcept {
+    state_ = CycleState::Descending;
+    CycleCommand<Scalar>& c = issue(time, CommandType::MoveLinear);
+    c.move = plan_.down_move;
+    set_motion(c, CycleState::Descending);
   }
 
   CycleCommand<Scalar>& issue(Scalar time, CommandType type) noexcept {
@@ -423,24 +668,32 @@ class PickCycle {
     return std::max(p_.min_move_time, (b.translation() - a.translation()).norm() / speed);
   }
 
-  void move_to(const CycleInput<Scalar>& in, const Pose<Scalar>& goal, Scalar speed,
-               CycleState next) noexcept {
+  /// Commands a move to @p goal; @p alone: it is a chain of one (else the chain is set).
+  void move_to(const CycleInput<Scalar>& in, const Pose<Scalar>& goal, Scalar speed, CycleState next,
+               bool alone = true) noexcept {
+    if (alone) {
+      begin_chain();
+      add_intent(next, traits(next).motion, in.robot.tool, goal, speed, Scalar(0));
+    }
     state_ = next;
-    LinearMove<Scalar>& m = issue(in.time, CommandType::MoveLinear).move;
+    CycleCommand<Scalar>& c = issue(in.time, CommandType::MoveLinear);
+    LinearMove<Scalar>& m = c.move;
     m.start = in.robot.tool;
     m.end = goal;
     m.duration = move_time(m.start, m.end, speed);
+    set_motion(c, next);
   }
 
-  void lift(const CycleInput<Scalar>& in, CycleState next) noexcept {
+  void lift(const CycleInput<Scalar>& in, CycleState next, bool alone) noexcept {
     Pose<Scalar> up = in.robot.tool;
     up.translation().z() += p_.lift_height;
-    move_to(in, up, p_.move_speed, next);
+    move_to(in, up, p_.move_speed, next, alone);
   }
 
   CycleCommand<Scalar>& servo(Scalar time, ServoPhase ph, CycleState next) noexcept {
     state_ = next;
     CycleCommand<Scalar>& c = issue(time, CommandType::ServoTwist);
+    c.motion = MotionKind::Servo;
     c.servo = servo_[ph];
     return c;
   }
@@ -469,9 +722,20 @@ class PickCycle {
     state_ = CycleState::MovingToHover;
     // The gripper opens as the hover move starts, so the plan's timing (hover move from
     // now) holds.
+    begin_chain();
+    add_intent(CycleState::MovingToHover, MotionKind::Transfer, plan_.hover_move.start, plan_.hover_move.end,
+               p_.intercept.hover_speed, p_.hover_blend_radius);
+    add_intent(CycleState::Descending, MotionKind::Line, plan_.down_move.start, plan_.down_move.end,
+               p_.intercept.down_speed, Scalar(0));
+    chain_.moves[0].duration = plan_.hover_move.duration;
+    chain_.moves[0].deadline = p_.hover_blend_radius > Scalar(0) ? plan_.t1 : plan_.down_start;
+    chain_.moves[1].duration = plan_.down_move.duration;
+    chain_.moves[1].deadline = plan_.t1;
+    chain_.moves[1].exact = true;
     CycleCommand<Scalar>& c = issue(in.time, CommandType::MoveLinear);
     c.move = plan_.hover_move;
     c.gripper = GripperAction::Open;
+    set_motion(c, CycleState::MovingToHover);
     return CycleEvent::Planned;
   }
 
@@ -488,6 +752,10 @@ class PickCycle {
   int leg_ = 0;
   int failures_ = 0;
   int consecutive_failures_ = 0;
+  MotionChain<Scalar> chain_;
+  CycleState stopped_from_ = CycleState::Idle;
+  bool stopped_ = false;
+  bool resume_requested_ = false;
 };
 
 STACKPICK_DOUBLE_ALIAS(PickCycle);

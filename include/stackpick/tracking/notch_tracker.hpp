@@ -166,6 +166,7 @@ struct TrackedNotch {
   bool confirmed = false;                 ///< the track is confirmed (after this frame)
   bool new_track = false;                 ///< the track was started by this measurement
   NotchMeasurement<Scalar_> measurement;  ///< the measurement, sigma defaults applied
+  std::size_t measurement_index = 0;      ///< its index in the frame's measurements
 };
 
 /// Counts of what the last accepted frame did.
@@ -402,6 +403,7 @@ class NotchTracker {
       a.track_id = tr.id;
       a.confirmed = tr.state == TrackState::Confirmed;
       a.new_track = tr.hits == 1 && tr.first_seen == t;
+      a.measurement_index = m;
       a.measurement.world = tr.position;
       a.measurement.sigma = tr.sigma;
     }

@@ -16,3 +16,17 @@ add_test(NAME "example: stackpick-cell-sim (one speed, 2 cycles)"
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-cell-sim> -DOUT=${_scratch}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cell_sim.cmake)
 set_tests_properties("example: stackpick-cell-sim (one speed, 2 cycles)" PROPERTIES LABELS example TIMEOUT 300)
+
+# Bad configuration values, arguments and output folders (docs/errors.md), and the
+# damaged-file inputs of the other loaders as --config.
+add_test(NAME "example: stackpick-cell-sim refuses bad configuration, arguments and --out"
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-cell-sim> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/errors
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cell_sim_errors.cmake)
+set_tests_properties("example: stackpick-cell-sim refuses bad configuration, arguments and --out" PROPERTIES LABELS example)
+set(_hangs ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/fuzz/known_hangs)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/damaged)
+add_test(NAME "example: stackpick-cell-sim damaged --config files"
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-cell-sim> -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/damaged
+          "-DARGS=--config|@FILE@|--out|out" "-DINPUTS=${_hangs}/camera_file|${_hangs}/detect_params" -DGENERATE=ON
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/../support/check_bad_inputs.cmake)
+set_tests_properties("example: stackpick-cell-sim damaged --config files" PROPERTIES LABELS example)

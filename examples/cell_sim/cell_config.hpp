@@ -1,16 +1,17 @@
 // The configuration of stackpick-cell-sim: every number the simulated cell uses that is
-// not a library default, with the embedded defaults and the YAML override
-// (cv::FileStorage, flat keys, every key checked by name).
+// not a library default, with the embedded defaults and the YAML/JSON override
+// (stackpick::io, flat keys, every key with a type, a range and a unit).
 #pragma once
-
-#include <opencv2/core.hpp>
 
 #include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include <stackpick/core/check.hpp>
 #include <stackpick/core/error.hpp>
+#include <stackpick/io/config_reader.hpp>
+#include <stackpick/io/document.hpp>
 
 namespace cellsim {
 
@@ -108,139 +109,85 @@ namespace detail {
 [[noreturn]] inline void fail(const std::string& file, const std::string& key, const std::string& why) {
   throw stackpick::InvalidArgument(file + ": " + key, why);
 }
-inline double real(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  if (!n.isReal() && !n.isInt()) fail(file, key, "must be a number");
-  const double v = n.real();
-  if (!std::isfinite(v)) fail(file, key, "must be finite");
-  return v;
-}
-inline double positive(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  const double v = real(n, file, key);
-  if (!(v > 0)) fail(file, key, "must be > 0");
-  return v;
-}
-inline int count(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  if (!n.isInt() || n.operator int() < 1) fail(file, key, "must be an integer >= 1");
-  return n.operator int();
-}
+
+using stackpick::io::Field;
+using stackpick::io::Node;
+
+/// Every key of the configuration file: member, range, unit (docs/cell-sim.md
+/// "Configuration"). The ranges keep every run physical and bounded: at most 120 fps ×
+/// 10 s of frames per pick, a 2 kHz servo, accelerations a UR10 can be asked for.
+inline const Field<Config> kFields[] = {
+    {"speeds",
+     +[](const Node& n, Config& c, const std::string& file, const std::string& key) {
+       c.speeds = stackpick::io::to_real_list(n, file, key, 1, 10, 0.003, 0.2, "m/s");
+     }},
+    {"seed", &Config::seed, 0, 4294967295.0, ""},
+    {"stacks_per_box", &Config::stacks_per_box, 1, 5, "stacks (5 x 200 envelopes fill the box)"},
+    {"max_attempts", &Config::max_attempts, 1, 100, ""},
+    {"fps", &Config::fps, 5, 120, "Hz"},
+    {"perception_window", &Config::perception_window, 0.1, 10, "s"},
+    {"spawn_y", &Config::spawn_y, -1, 1, "m"},
+    {"spawn_jitter", &Config::spawn_jitter, 0, 0.1, "m"},
+    {"line_stacks", &Config::line_stacks, 1, 10, ""},
+    {"servo_rate", &Config::servo_rate, 50, 2000, "Hz"},
+    {"tool_length", &Config::tool_length, 0.05, 1, "m"},
+    {"gripper_close_min", &Config::gripper_close_min, 0.05, 10, "s"},
+    {"gripper_close_max", &Config::gripper_close_max, 0.05, 10, "s"},
+    {"gripper_open_time", &Config::gripper_open_time, 0.05, 10, "s"},
+    {"joint_acceleration", &Config::joint_acceleration, 0.1, 40, "rad/s^2"},
+    {"via_radius", &Config::via_radius, 0.01, 1, "m"},
+    {"box_fit_tolerance", &Config::box_fit_tolerance, 1e-4, 0.02, "m"},
+    {"min_deformation", &Config::min_deformation, 5e-4, 0.05, "m"},
+    {"max_deformation", &Config::max_deformation, 1e-3, 0.1, "m"},
+    {"max_drift", &Config::max_drift, 1e-4, 0.05, "m"},
+    {"min_notch_overlap", &Config::min_notch_overlap, 5e-4, 0.05, "m"},
+    {"max_into_line", &Config::max_into_line, 1e-4, 0.05, "m"},
+    {"fast_table", &Config::fast_table},
+    {"fast_lead_time", &Config::fast_lead_time, 0.1, 10, "s"},
+    {"fast_hover_speed", &Config::fast_hover_speed, 0.05, 5, "m/s"},
+    {"fast_hover_min_time", &Config::fast_hover_min_time, 0.01, 10, "s"},
+    {"fast_down_time", &Config::fast_down_time, 0.05, 10, "s"},
+    {"fast_linear_acceleration", &Config::fast_linear_acceleration, 0.05, 20, "m/s^2"},
+    {"fast_place_speed", &Config::fast_place_speed, 0.01, 2, "m/s"},
+    {"fast_place_at_limits", &Config::fast_place_at_limits},
+    {"fast_joint_space", &Config::fast_joint_space},
+    {"fast_zigzag_margin", &Config::fast_zigzag_margin, 0, 0.1, "m"},
+    {"fast_joint_acceleration", &Config::fast_joint_acceleration, 0.1, 40, "rad/s^2"},
+    {"fast_blend", &Config::fast_blend},
+    {"fast_blend_lift_radius", &Config::fast_blend_lift_radius, 0, 0.2, "m"},
+    {"fast_blend_box_radius", &Config::fast_blend_box_radius, 0, 0.2, "m"},
+    {"fast_start_position",
+     +[](const Node& n, Config& c, const std::string& file, const std::string& key) {
+       c.fast_start_position = stackpick::io::to_real_list(n, file, key, 0, 3, -1.5, 1.5, "m");
+       if (!c.fast_start_position.empty() && c.fast_start_position.size() != 3)
+         stackpick::io::fail(file, key, &n, "must be [x, y, z] (m) or []");
+     }},
+    {"fast_blend_hover_radius", &Config::fast_blend_hover_radius, 0, 0.2, "m"},
+};
 }  // namespace detail
 
-/// Checks the whole configuration. @throws stackpick::InvalidArgument naming the key.
+/// Checks the relations between keys, and the values the command line may override.
+/// @throws stackpick::InvalidArgument naming the key.
 inline void validate(const Config& c, const std::string& file = "config") {
   using detail::fail;
   if (c.speeds.empty()) fail(file, "speeds", "needs at least one speed");
-  for (double v : c.speeds)
-    if (!(v > 0.002 && v < 0.2)) fail(file, "speeds", "each must be in (0.002, 0.2) m/s");
+  for (double v : c.speeds) stackpick::check_in_range(v, 0.003, 0.2, file + ": speeds");
+  stackpick::check_in_range(c.stacks_per_box, 1, 5, file + ": stacks_per_box");
   if (c.gripper_close_min > c.gripper_close_max)
     fail(file, "gripper_close_min", "must be <= gripper_close_max");
   if (c.min_deformation >= c.max_deformation) fail(file, "min_deformation", "must be < max_deformation");
   if (c.perception_window * c.fps < 5) fail(file, "perception_window", "needs at least 5 frames at fps");
+  if (c.perception_window * c.fps > 1200)
+    fail(file, "perception_window", "more than 1200 frames at fps per pick");
 }
 
-/// Overrides @p c with the keys of a cv::FileStorage YAML/JSON file.
-/// @throws stackpick::InvalidArgument "<file>: <key>" for an unknown key or a bad value.
+/// Overrides @p c with the keys of a YAML/JSON file (stackpick::io, at most 1 MiB).
+/// @throws stackpick::InvalidArgument "<file>: <key>" for an unknown key or a bad value,
+///         "<file>" for a file that cannot be read or parsed.
 inline void load_config(const std::string& file, Config& c) {
-  using namespace detail;
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(file, cv::FileStorage::READ)) fail(file, "file", "cannot be opened");
-  } catch (const cv::Exception&) {
-    fail(file, "file", "is not valid YAML/JSON for cv::FileStorage");
-  }
-  for (const cv::FileNode& n : fs.root()) {
-    const std::string k = n.name();
-    if (k == "speeds") {
-      c.speeds.clear();
-      if (!n.isSeq()) fail(file, k, "must be a list of speeds (m/s)");
-      for (const cv::FileNode& e : n) c.speeds.push_back(real(e, file, k));
-    } else if (k == "seed") {
-      c.seed = static_cast<std::uint64_t>(count(n, file, k));
-    } else if (k == "stacks_per_box") {
-      c.stacks_per_box = count(n, file, k);
-    } else if (k == "max_attempts") {
-      c.max_attempts = count(n, file, k);
-    } else if (k == "line_stacks") {
-      c.line_stacks = count(n, file, k);
-    } else if (k == "fast_table" || k == "fast_place_at_limits" || k == "fast_joint_space" ||
-               k == "fast_blend") {
-      if (!n.isInt() || (n.operator int() != 0 && n.operator int() != 1)) fail(file, k, "must be 0 or 1");
-      (k == "fast_table"             ? c.fast_table
-       : k == "fast_place_at_limits" ? c.fast_place_at_limits
-       : k == "fast_joint_space"     ? c.fast_joint_space
-                                     : c.fast_blend) = n.operator int() != 0;
-    } else if (k == "fast_start_position") {
-      c.fast_start_position.clear();
-      if (!n.isSeq()) fail(file, k, "must be a list [x, y, z] (m) or []");
-      for (const cv::FileNode& e : n) c.fast_start_position.push_back(real(e, file, k));
-      if (!c.fast_start_position.empty() && c.fast_start_position.size() != 3)
-        fail(file, k, "must be [x, y, z] (m) or []");
-    } else if (k == "fast_blend_lift_radius" || k == "fast_blend_box_radius" ||
-               k == "fast_blend_hover_radius") {
-      const double v = real(n, file, k);
-      if (v < 0) fail(file, k, "must be >= 0");
-      (k == "fast_blend_lift_radius"  ? c.fast_blend_lift_radius
-       : k == "fast_blend_box_radius" ? c.fast_blend_box_radius
-                                      : c.fast_blend_hover_radius) = v;
-    } else if (k == "fast_zigzag_margin") {
-      const double v = real(n, file, k);
-      if (v < 0) fail(file, k, "must be >= 0");
-      c.fast_zigzag_margin = v;
-    } else {
-      double* d = nullptr;
-      if (k == "fps")
-        d = &c.fps;
-      else if (k == "perception_window")
-        d = &c.perception_window;
-      else if (k == "spawn_y") {
-        c.spawn_y = real(n, file, k);
-        continue;
-      } else if (k == "spawn_jitter")
-        d = &c.spawn_jitter;
-      else if (k == "servo_rate")
-        d = &c.servo_rate;
-      else if (k == "tool_length")
-        d = &c.tool_length;
-      else if (k == "gripper_close_min")
-        d = &c.gripper_close_min;
-      else if (k == "gripper_close_max")
-        d = &c.gripper_close_max;
-      else if (k == "gripper_open_time")
-        d = &c.gripper_open_time;
-      else if (k == "joint_acceleration")
-        d = &c.joint_acceleration;
-      else if (k == "fast_joint_acceleration")
-        d = &c.fast_joint_acceleration;
-      else if (k == "via_radius")
-        d = &c.via_radius;
-      else if (k == "box_fit_tolerance")
-        d = &c.box_fit_tolerance;
-      else if (k == "fast_linear_acceleration")
-        d = &c.fast_linear_acceleration;
-      else if (k == "min_deformation")
-        d = &c.min_deformation;
-      else if (k == "max_deformation")
-        d = &c.max_deformation;
-      else if (k == "max_drift")
-        d = &c.max_drift;
-      else if (k == "min_notch_overlap")
-        d = &c.min_notch_overlap;
-      else if (k == "max_into_line")
-        d = &c.max_into_line;
-      else if (k == "fast_lead_time")
-        d = &c.fast_lead_time;
-      else if (k == "fast_hover_speed")
-        d = &c.fast_hover_speed;
-      else if (k == "fast_hover_min_time")
-        d = &c.fast_hover_min_time;
-      else if (k == "fast_down_time")
-        d = &c.fast_down_time;
-      else if (k == "fast_place_speed")
-        d = &c.fast_place_speed;
-      else
-        fail(file, k, "unknown key");
-      *d = positive(n, file, k);
-    }
-  }
+  const stackpick::io::Node root = stackpick::io::read_document(file);
+  if (root.kind != stackpick::io::Node::Kind::Null)
+    stackpick::io::read_fields(root, c, detail::kFields, file);
   validate(c, file);
 }
 

@@ -23,3 +23,19 @@ foreach(f report.md tcp_top.svg tcp_side.svg joint_velocities.svg velocity_estim
   endif()
 endforeach()
 message(STATUS "stackpick-cell-sim smoke test: 2 stacks placed, report.json parses")
+
+# A full disk while the report is written (simulated with `ulimit -f`): exit != 0 naming
+# the file, and the previous report folder unchanged.
+file(SHA256 ${OUT}/report.json before)
+file(WRITE ${OUT}.limited.sh "ulimit -f 16 || exit 99\nexec \"$@\"\n")
+execute_process(COMMAND sh ${OUT}.limited.sh ${EXE} --out ${OUT} --speed 0.019 --stacks 1 --no-fast
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+string(FIND "${err}" "cannot be written" named)
+if(rc EQUAL 0 OR named EQUAL -1)
+  message(FATAL_ERROR "a report that cannot be written: exit ${rc}, stderr: ${err}")
+endif()
+file(SHA256 ${OUT}/report.json after)
+if(NOT before STREQUAL after)
+  message(FATAL_ERROR "a failed run changed the previous report")
+endif()
+message(STATUS "stackpick-cell-sim: a full disk is exit ${rc} and the previous report is kept")

@@ -16,7 +16,11 @@
 // Output in DIR: report.md, report.json, overlay_<speed>.png (detections vs truth),
 // tcp_top.svg, tcp_side.svg, joint_velocities.svg, velocity_estimate.svg.
 // Progress (one line per cycle, with an ETA) goes to stderr. Exit code 0 when every run
-// filled its box, 1 when a run stopped early, 2 for bad arguments or configuration.
+// filled its box, 1 when a run stopped early (each such run's reason on stderr), 2 for
+// bad arguments or configuration, or an output that cannot be written (naming the file).
+// DIR is written as a whole (examples/support/atomic_output.hpp): the files go to a
+// staging folder beside it that replaces DIR once all are written, so DIR holds only
+// this run's files and a failed run leaves it as it was.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -34,6 +38,8 @@
 #include <sstream>
 #include <thread>
 
+#include "../support/atomic_output.hpp"
+#include "../support/cli_checks.hpp"
 #include "cell_config.hpp"
 #include "cell_run.hpp"
 #include "svg_plot.hpp"
@@ -42,6 +48,8 @@ using namespace cellsim;
 using nlohmann::json;
 
 namespace {
+
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
 const RunResult* show_run(const std::vector<RunResult>& results) {
   const RunResult* show = &results.front();
@@ -167,7 +175,14 @@ json attempt_json(const Attempt& a) {
 
 const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
 
-void write_plots(const std::string& out, const std::vector<RunResult>& runs, const RunResult& show) {
+/// Writes one plot into the staged output folder. @throws stackpick_tools::OutputError
+void write_plot(const Plot& p, const stackpick_tools::OutputDir& out, const std::string& name) {
+  if (!write_svg(p, out.staging_path(name)))
+    throw stackpick_tools::OutputError(out.shown(name) + ": cannot be written");
+}
+
+void write_plots(const stackpick_tools::OutputDir& out, const std::vector<RunResult>& runs,
+                 const RunResult& show, double fps) {
   // TCP path, top and side views
   Plot top{"TCP path, top view (first cycle, " + f(show.speed, 3) + " m/s)", "x_W (m)", "y_W (m)", {}, true};
   Plot side{
@@ -187,8 +202,8 @@ void write_plots(const std::string& out, const std::vector<RunResult>& runs, con
   top.series.push_back(belt);
   Series box{"box floor centre", "#8c564b", {-0.75, -0.75}, {-0.127, 0.127}, true};
   top.series.push_back(box);
-  write_svg(top, out + "/tcp_top.svg");
-  write_svg(side, out + "/tcp_side.svg");
+  write_plot(top, out, "tcp_top.svg");
+  write_plot(side, out, "tcp_side.svg");
 
   // joint velocities against their limits
   Plot jv{
@@ -207,10 +222,26 @@ void write_plots(const std::string& out, const std::vector<RunResult>& runs, con
   }
   if (!show.trace.empty()) {
     const double t0 = show.trace.front().t, t1 = show.trace.back().t;
-    jv.series.push_back({"limit j1-2 (120°/s)", "#000000", {t0, t1}, {2.0944, 2.0944}, true});
-    jv.series.push_back({"limit j3-6 (180°/s)", "#555555", {t0, t1}, {3.1416, 3.1416}, true});
+    const auto vmax = stackpick::ur10<double>().limits().max_velocity;
+    const char* dash[] = {"#000000", "#555555", "#999999"};
+    std::vector<double> seen;
+    for (int i = 0; i < 6; ++i) {  // one dashed line per distinct limit
+      bool dup = false;
+      for (double v : seen) dup = dup || std::abs(v - vmax(i)) < 1e-9;
+      if (dup) continue;
+      seen.push_back(vmax(i));
+      std::string joints;
+      for (int j = 0; j < 6; ++j)
+        if (std::abs(vmax(j) - vmax(i)) < 1e-9)
+          joints += (joints.empty() ? "j" : ",") + std::to_string(j + 1);
+      jv.series.push_back({"limit " + joints + " (" + f(vmax(i) * kDegPerRad, 0) + "°/s)",
+                           dash[std::min<std::size_t>(seen.size() - 1, 2)],
+                           {t0, t1},
+                           {vmax(i), vmax(i)},
+                           true});
+    }
   }
-  write_svg(jv, out + "/joint_velocities.svg");
+  write_plot(jv, out, "joint_velocities.svg");
 
   // the velocity estimate against the truth, first perception window of each speed
   Plot vp{"Belt speed estimate vs truth (first perception window)",
@@ -228,16 +259,16 @@ void write_plots(const std::string& out, const std::vector<RunResult>& runs, con
     for (const auto& v : r.velocity) {
       if (v.t - last > 0.2) break;
       last = v.t;
-      e.x.push_back(v.t - t0 + 1.0 / 30);
+      e.x.push_back(v.t - t0 + 1.0 / fps);
       e.y.push_back(v.estimate);
     }
-    t.x = {0.0, last - t0 + 1.0 / 30};
+    t.x = {0.0, last - t0 + 1.0 / fps};
     t.y = {r.speed, r.speed};
     vp.series.push_back(e);
     vp.series.push_back(t);
     ++c;
   }
-  write_svg(vp, out + "/velocity_estimate.svg");
+  write_plot(vp, out, "velocity_estimate.svg");
 }
 
 }  // namespace
@@ -254,31 +285,39 @@ int main(int argc, char** argv) {
   double speed = 0;
   std::uint64_t seed = 0;
   int stacks = 0;
-  bool no_fast = false;
-  app.add_option("--out", out, "output folder (created)")->capture_default_str();
-  app.add_option("--speed", speed, "one belt speed (m/s) instead of the thesis's five")
-      ->check(CLI::Range(0.003, 0.1));
-  app.add_option("--seed", seed, "master seed (default: the configuration's, 1)");
+  bool no_fast = false, force = false;
+  app.add_option("--out", out, "output folder (created; replaced as a whole when the report is written)")
+      ->capture_default_str();
+  app.add_flag("--force", force,
+               "replace --out even when it is a non-empty folder not written by a stackpick tool");
+  auto* speed_opt = app.add_option("--speed", speed, "one belt speed (m/s) instead of the thesis's five")
+                        ->check(stackpick_tools::finite_range(0.003, 0.1));
+  auto* seed_opt =
+      app.add_option("--seed", seed, "master seed, 0 to 4294967295 (default: the configuration's, 1)")
+          ->check(CLI::Range(std::uint64_t(0), std::uint64_t(4294967295ULL)));
   app.add_option("--config", config_path,
-                 "YAML/JSON (cv::FileStorage) overriding the embedded configuration");
-  app.add_option("--stacks", stacks, "stacks to place per speed (default 5: a full box)")
-      ->check(CLI::Range(1, 5));
+                 "YAML/JSON overriding the embedded configuration (docs/cell-sim.md)");
+  auto* stacks_opt = app.add_option("--stacks", stacks, "stacks to place per speed (default 5: a full box)")
+                         ->check(CLI::Range(1, 5));
   app.add_flag("--no-fast", no_fast, "skip the second table (free-space moves at the UR10's joint limits)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);           // --help
+    std::cerr << "stackpick-cell-sim: " << e.what() << "\n";  // one line, as every bad input
+    return 2;
   }
 
   Config cfg;
+  std::optional<stackpick_tools::OutputDir> out_dir;
   try {
     if (!config_path.empty()) load_config(config_path, cfg);
-    if (speed > 0) cfg.speeds = {speed};
-    if (seed > 0) cfg.seed = seed;
-    if (stacks > 0) cfg.stacks_per_box = stacks;
+    if (speed_opt->count()) cfg.speeds = {speed};
+    if (seed_opt->count()) cfg.seed = seed;
+    if (stacks_opt->count()) cfg.stacks_per_box = stacks;
     if (no_fast) cfg.fast_table = false;
     validate(cfg);
-    std::filesystem::create_directories(out);
+    out_dir.emplace(out, "stackpick-cell-sim", force);  // an unusable --out fails now, not after the runs
   } catch (const std::exception& e) {
     std::cerr << "stackpick-cell-sim: " << e.what() << "\n";
     return 2;
@@ -344,6 +383,20 @@ int main(int argc, char** argv) {
   doc["runs"] = json::array();
   std::ostringstream md, t1, t2;
   bool all_finished = true;
+  // Report texts from the parameters the runs use (the cycle's defaults, the UR10 preset).
+  const stackpick::CycleParamsd cycle{};
+  const double probe_time =
+      (cycle.envelope.thickness / 2 + cycle.intercept.behind_clearance + cycle.servo.deformation) /
+      cycle.servo.probe_extra_speed;
+  const std::string servo_text = "probe " + f(probe_time, 2) + " s, slice " + f(cycle.servo.slice_time, 1) +
+                                 " s, move down " + f(cycle.servo.move_down_time, 1) + " s, slide " +
+                                 f(cycle.servo.slide_time, 1) + " s, grasp " + f(cycle.servo.grasp_time, 1) +
+                                 " s";
+  std::string limits_text;
+  {
+    const auto vmax = stackpick::ur10<double>().limits().max_velocity;
+    for (int i = 0; i < 6; ++i) limits_text += (i ? "/" : "") + f(vmax(i) * kDegPerRad, 0);
+  }
   md << "# stackpick-cell-sim report\n\n"
      << "Seed " << cfg.seed << ", " << cfg.stacks_per_box << " stacks of 200 envelopes per box, "
      << "camera " << f(cfg.fps, 0) << " fps (" << f(cfg.perception_window, 1)
@@ -428,8 +481,18 @@ int main(int argc, char** argv) {
       failures << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ": run stopped: " << r.fault
                << "\n";
     if (r.timing == Timing::Thesis && !r.overlay.empty()) {
-      const std::string name = out + "/overlay_" + f(r.speed, 3) + ".png";
-      cv::imwrite(name, r.overlay);
+      const std::string name = "overlay_" + f(r.speed, 3) + ".png";
+      std::vector<uchar> png;
+      if (!cv::imencode(".png", r.overlay, png)) {
+        std::cerr << "stackpick-cell-sim: " << out_dir->shown(name) << ": cannot encode the image\n";
+        return 2;
+      }
+      try {
+        out_dir->write(name, png.data(), png.size());
+      } catch (const stackpick_tools::OutputError& e) {
+        std::cerr << "stackpick-cell-sim: " << e.what() << "\n";
+        return 2;
+      }
     }
   }
   md << "## Table 6.2, simulated (thesis values in parentheses)\n\n"
@@ -439,12 +502,12 @@ int main(int argc, char** argv) {
      << t1.str() << "\n";
   if (cfg.fast_table)
     md << "## Free-space moves at the UR10's joint limits\n\n"
-       << "Same servo phases (probe 1.24 s, slice 2 s, move down 1.5 s, slide 1 s, grasp 2 s) and zig-zag "
-          "speeds "
-       << "(Table 6.3's X 0.05, Z 0.01 m/s); the zig-zag runs only while the jaw overlaps the placed stack ("
+       << "Same servo phases (" << servo_text << ") and zig-zag speeds "
+       << "(Table 6.3's X " << f(cycle.zigzag.x_speed, 2) << ", Z " << f(cycle.zigzag.z_speed, 2)
+       << " m/s); the zig-zag runs only while the jaw overlaps the placed stack ("
        << f(1e3 * (0.07 + cfg.fast_zigzag_margin), 0)
        << " mm instead of 100 mm). Moves at the UR10's joint speed "
-       << "limits (120/120/180/180/180/180 °/s) and " << f(cfg.fast_joint_acceleration, 1)
+       << "limits (" << limits_text << " °/s) and " << f(cfg.fast_joint_acceleration, 1)
        << " rad/s² (UR's ur_moveit_config): "
        << (cfg.fast_joint_space ? "to P_start, to hover and to the box as joint-space moves (movej); " : "")
        << "lift, " << (cfg.fast_place_at_limits ? "into the box, " : "") << "out of the box as lines; "
@@ -500,11 +563,31 @@ int main(int argc, char** argv) {
         "first cycle\n"
         "- `joint_velocities.svg`: joint speeds of the first cycle against the limits\n"
         "- `velocity_estimate.svg`: the conveyor estimator's speed against the truth\n";
-  std::ofstream(out + "/report.md") << md.str();
-  std::ofstream(out + "/report.json") << doc.dump(2) << "\n";
-  write_plots(out, results, *show_run(results));
+  try {
+    out_dir->write("report.md", md.str());
+    out_dir->write("report.json", doc.dump(2) + "\n");
+    write_plots(*out_dir, results, *show_run(results), cfg.fps);
+    out_dir->commit();
+  } catch (const stackpick_tools::OutputError& e) {
+    std::cerr << "stackpick-cell-sim: " << e.what() << "\n";
+    return 2;
+  }
   std::cout << md.str();
   std::cerr << "stackpick-cell-sim: wrote " << out << "/report.md, report.json, overlays and plots in "
             << f(elapsed(), 1) << " s\n";
+  if (!all_finished) {
+    // Exit 1 always says why, run by run.
+    for (const auto& r : results) {
+      if (r.finished) continue;
+      const Summary sm = summarise(r);
+      std::string why = r.fault;
+      if (why.empty())
+        why = "the box holds " + std::to_string(sm.placed) + " of " + std::to_string(cfg.stacks_per_box) +
+              " stacks after " + std::to_string(sm.attempts) + " attempts (max_attempts " +
+              std::to_string(cfg.max_attempts) + ")";
+      std::cerr << "stackpick-cell-sim: run " << f(r.speed, 3) << " m/s, " << to_string(r.timing)
+                << " stopped early: " << why << "\n";
+    }
+  }
   return all_finished ? 0 : 1;
 }

@@ -135,7 +135,8 @@ inline bool write_svg(const Plot& p, const std::string& path) {
       << "/>\n<text x=\"" << L + W + 42 << "\" y=\"" << ly + 4 << "\">" << esc(s.label) << "</text>\n";
   }
   o << "</svg>\n";
-  return static_cast<bool>(o);
+  o.close();  // the last buffer reaches the disk here: a full disk fails the close
+  return !o.fail();
 }
 
 }  // namespace cellsim

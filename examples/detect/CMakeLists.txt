@@ -51,3 +51,47 @@ stackpick_detect_case("missing sequence image" error "-DSTDERR_HAS=nothere.png: 
 stackpick_detect_case("unknown parameter" error "-DSTDERR_HAS=params_unknown.yaml: hardware.bilateral_size" ARGS ${_good} --params params_unknown.yaml)
 stackpick_detect_case("bad parameter value" error "-DSTDERR_HAS=params_bad.yaml: params.gaussian_ksize" ARGS ${_good} --params params_bad.yaml)
 stackpick_detect_case("no input images" error "-DSTDERR_HAS=--color" ARGS --camera camera.yaml)
+
+# Damaged files at every file boundary: the OpenCV YAML hang shapes kept by the fuzzer,
+# two more short ones, 100 000-deep JSON/YAML nesting and a 2 MiB file, as --camera and
+# as --params (docs/errors.md "File readers").
+set(_hangs ${CMAKE_CURRENT_SOURCE_DIR}/../../tests/fuzz/known_hangs)
+foreach(_which camera params)
+  if(_which STREQUAL "camera")
+    set(_args "--camera|@FILE@|--color|color.png|--depth|depth.png")
+  else()
+    set(_args "--camera|camera.yaml|--params|@FILE@|--color|color.png|--depth|depth.png")
+  endif()
+  add_test(NAME "example: stackpick-detect damaged --${_which} files"
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-detect> -DWORKDIR=${_fx} "-DARGS=${_args}"
+            "-DINPUTS=${_hangs}/camera_file|${_hangs}/detect_params" -DGENERATE=ON
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/../support/check_bad_inputs.cmake)
+  set_tests_properties("example: stackpick-detect damaged --${_which} files" PROPERTIES FIXTURES_REQUIRED detect_files LABELS example)
+endforeach()
+
+# Values out of their physical ranges, numbers that must not wrap, outputs that cannot be
+# written, and messages that must name the file and the field (docs/errors.md).
+stackpick_detect_case("principal point far outside the image" error "-DSTDERR_HAS=camera_pp.yaml: camera_matrix: principal point cx"
+  ARGS --camera camera_pp.yaml --color color.png --depth depth.png)
+stackpick_detect_case("focal length 1e-300" error "-DSTDERR_HAS=camera_fx.yaml: camera_matrix: focal length fx"
+  ARGS --camera camera_fx.yaml --color color.png --depth depth.png)
+stackpick_detect_case("8-bit matrix type" error "-DSTDERR_HAS=camera_dt.yaml: camera_matrix.dt: must be d or f"
+  ARGS --camera camera_dt.yaml --color color.png --depth depth.png)
+stackpick_detect_case("image_width 2147483647" error "-DSTDERR_HAS=camera_wide.yaml: image_width: must be in [16, 16384] px"
+  ARGS --camera camera_wide.yaml --color color.png --depth depth.png)
+stackpick_detect_case("default ROI on a tiny camera" error "-DSTDERR_HAS=camera_tiny.yaml: image_width/image_height: the detector's roi"
+  ARGS --camera camera_tiny.yaml --color tiny_color.png --depth tiny_depth.png)
+stackpick_detect_case("PNG header claiming 100000x100000" error "-DSTDERR_HAS=huge_header.png: size: 100000x100000"
+  ARGS --camera camera.yaml --color huge_header.png --depth depth.png)
+stackpick_detect_case("libpng warning stays off stderr" json "-DMIN_NOTCHES=5;-DSTDERR_EMPTY=1"
+  ARGS --camera camera.yaml --color warn.png --depth depth.png)
+stackpick_detect_case("envelope thickness 1e300" error "-DSTDERR_HAS=params_thick.yaml: cell.envelope_thickness: must be in"
+  ARGS ${_good} --params params_thick.yaml)
+stackpick_detect_case("top-level list as params" error "-DSTDERR_HAS=params_list.yaml: top level: must be a map"
+  ARGS ${_good} --params params_list.yaml)
+stackpick_detect_case("subnormal timestamp is a number" json "-DMIN_NOTCHES=5"
+  ARGS --camera camera.yaml --sequence frames_tiny_ts.csv)
+stackpick_detect_case("sequence over 100000 frames" error "-DSTDERR_HAS=frames_too_many.csv: line 100002: more than 100000 frames"
+  ARGS --camera camera.yaml --sequence frames_too_many.csv)
+stackpick_detect_case("unwritable --json" error "-DSTDERR_HAS=/proc/stackpick-none/out.json: cannot be written"
+  ARGS ${_good} --json /proc/stackpick-none/out.json)

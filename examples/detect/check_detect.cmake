@@ -1,6 +1,7 @@
 # Runs stackpick-detect with ARGS (a ;-list) and checks its contract (docs/cell-model.md):
 #   EXPECT=json  : exit 0, stdout one JSON document with frames[] of the documented shape,
-#                  at least MIN_NOTCHES notches in frame 0, VELOCITY=1: conveyor_velocity present
+#                  at least MIN_NOTCHES notches in frame 0, VELOCITY=1: conveyor_velocity present,
+#                  STDERR_EMPTY=1: nothing on stderr
 #   EXPECT=error : exit 2, nothing on stdout, exactly one line on stderr containing STDERR_HAS
 string(REPLACE "|" ";" ARGS "${ARGS}")
 execute_process(COMMAND ${EXE} ${ARGS} WORKING_DIRECTORY ${WORKDIR}
@@ -25,6 +26,9 @@ if(EXPECT STREQUAL "error")
 endif()
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "exit code ${rc}; stderr: ${err}")
+endif()
+if(STDERR_EMPTY AND NOT err STREQUAL "")
+  message(FATAL_ERROR "stderr not empty on success: ${err}")
 endif()
 if(DEFINED JSON_FILE)
   file(READ ${WORKDIR}/${JSON_FILE} out)

@@ -1,15 +1,16 @@
-// The --params file of stackpick-detect: cv::FileStorage YAML or JSON with optional
-// sections `hardware` (HardwareNotchParams), `edges` (EdgeNotchParams), `cell`
-// (NotchCellGeometry) and a top-level `roi: [x, y, w, h]` shared by both pipelines.
-// Every key is checked: an unknown key or a wrong type is an error naming it.
+// The --params file of stackpick-detect: YAML or JSON (read by stackpick::io, the one
+// reader of camera and parameter files) with optional sections `hardware`
+// (HardwareNotchParams), `edges` (EdgeNotchParams), `cell` (NotchCellGeometry) and a
+// top-level `roi: [x, y, w, h]` shared by both pipelines. Every key has a type, a range
+// and a unit (the tables below; docs/detection.md): an unknown key, a wrong type, a
+// value out of range or an integer that does not fit is an error naming the file and
+// the key.
 #pragma once
 
-#include <opencv2/core.hpp>
-
-#include <cmath>
-#include <stdexcept>
 #include <string>
 
+#include <stackpick/io/config_reader.hpp>
+#include <stackpick/io/document.hpp>
 #include <stackpick/vision/notch_detector_hw.hpp>
 #include <stackpick/vision/notch_detector_sim.hpp>
 
@@ -21,164 +22,95 @@ struct ExampleDetectParams {
 
 namespace detect_params_detail {
 
-[[noreturn]] inline void fail(const std::string& file, const std::string& key, const std::string& why) {
-  throw stackpick::InvalidArgument(file + ": " + key, why);
-}
+using stackpick::io::Field;
+using stackpick::io::Node;
+using HW = stackpick::HardwareNotchParams;
+using ED = stackpick::EdgeNotchParams;
+using CG = stackpick::NotchCellGeometry;
 
-inline double real(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  if (!n.isReal() && !n.isInt()) fail(file, key, "must be a number");
-  const double v = n.real();
-  if (!std::isfinite(v)) fail(file, key, "must be finite");
-  return v;
-}
+/// Largest image side a camera file accepts (vision/camera_file.hpp), px.
+constexpr double kMaxSide = 16384;
 
-inline int integer(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  if (!n.isInt()) fail(file, key, "must be an integer");
-  return n.operator int();
-}
-
-inline bool boolean(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  if (n.isInt()) return n.operator int() != 0;
-  if (n.isString()) {
-    const std::string s = n.string();
-    if (s == "true") return true;
-    if (s == "false") return false;
+inline cv::Rect read_rect(const Node& n, const std::string& file, const std::string& key) {
+  const auto v = stackpick::io::to_real_list(n, file, key, 4, 4, 0, kMaxSide, "px");
+  int r[4];
+  for (int i = 0; i < 4; ++i) {
+    r[i] = static_cast<int>(v[std::size_t(i)]);
+    if (r[i] != v[std::size_t(i)])
+      stackpick::io::fail(file, key, &n, "must be [x, y, width, height] in whole pixels");
   }
-  fail(file, key, "must be true or false");
+  return cv::Rect(r[0], r[1], r[2], r[3]);
 }
 
-inline cv::Rect rect(const cv::FileNode& n, const std::string& file, const std::string& key) {
-  if (!n.isSeq() || n.size() != 4) fail(file, key, "must be [x, y, width, height]");
-  int v[4];
-  for (int i = 0; i < 4; ++i) v[i] = integer(n[i], file, key);
-  return cv::Rect(v[0], v[1], v[2], v[3]);
-}
+inline const Field<HW> kHardware[] = {
+    {"side_clip_px", &HW::side_clip_px, 0, 1000, "px"},
+    {"top_offset_factor", &HW::top_offset_factor, 0, 20, ""},
+    {"gaussian_ksize", &HW::gaussian_ksize, 1, 31, "px"},
+    {"gaussian_sigma", &HW::gaussian_sigma, 0, 20, "px"},
+    {"bilateral_d", &HW::bilateral_d, 1, 25, "px"},
+    {"bilateral_sigma_color", &HW::bilateral_sigma_color, 0, 1000, "grey levels"},
+    {"bilateral_sigma_space", &HW::bilateral_sigma_space, 0, 1000, "px"},
+    {"box_ksize", &HW::box_ksize, 1, 31, "px"},
+    {"scan_fractions",
+     +[](const Node& n, HW& h, const std::string& file, const std::string& key) {
+       const auto v = stackpick::io::to_real_list(n, file, key, 3, 3, 0, 1, "");
+       for (std::size_t i = 0; i < 3; ++i) h.scan_fractions[i] = v[i];
+     }},
+    {"min_scan_hits", &HW::min_scan_hits, 1, 3, ""},
+    {"threshold_fraction", &HW::threshold_fraction, 0, 1, ""},
+    {"noise_factor", &HW::noise_factor, 0, 100, "noise sigmas"},
+    {"min_contrast", &HW::min_contrast, 0, 255, "grey levels"},
+    {"width_margin_px", &HW::width_margin_px, 0, 100, "px"},
+    {"fit_row_min", &HW::fit_row_min, 0, 1, ""},
+    {"fit_row_max", &HW::fit_row_max, 0, 1, ""},
+    {"filter_whole_roi", &HW::filter_whole_roi},
+    {"gamma", &HW::gamma, 0.1, 10, ""},
+    {"depth_edge_px", &HW::depth_edge_px, 0, 50, "px"},
+};
 
-/// Reads the sections of @p root into @p p (see the file comment).
-inline void read_sections(const cv::FileNode& root, const std::string& file, ExampleDetectParams& p) {
-  for (const cv::FileNode& sec : root) {
-    const std::string name = sec.name();
-    if (name == "roi") {
-      p.hw.roi = p.edges.roi = rect(sec, file, "roi");
-    } else if (name == "hardware") {
-      auto& h = p.hw;
-      for (const cv::FileNode& n : sec) {
-        const std::string k = n.name(), key = "hardware." + k;
-        if (k == "side_clip_px")
-          h.side_clip_px = integer(n, file, key);
-        else if (k == "top_offset_factor")
-          h.top_offset_factor = real(n, file, key);
-        else if (k == "gaussian_ksize")
-          h.gaussian_ksize = integer(n, file, key);
-        else if (k == "gaussian_sigma")
-          h.gaussian_sigma = real(n, file, key);
-        else if (k == "bilateral_d")
-          h.bilateral_d = integer(n, file, key);
-        else if (k == "bilateral_sigma_color")
-          h.bilateral_sigma_color = real(n, file, key);
-        else if (k == "bilateral_sigma_space")
-          h.bilateral_sigma_space = real(n, file, key);
-        else if (k == "box_ksize")
-          h.box_ksize = integer(n, file, key);
-        else if (k == "scan_fractions") {
-          if (!n.isSeq() || n.size() != 3) fail(file, key, "must be a list of 3 numbers");
-          for (int i = 0; i < 3; ++i) h.scan_fractions[std::size_t(i)] = real(n[i], file, key);
-        } else if (k == "min_scan_hits")
-          h.min_scan_hits = integer(n, file, key);
-        else if (k == "threshold_fraction")
-          h.threshold_fraction = real(n, file, key);
-        else if (k == "noise_factor")
-          h.noise_factor = real(n, file, key);
-        else if (k == "min_contrast")
-          h.min_contrast = real(n, file, key);
-        else if (k == "width_margin_px")
-          h.width_margin_px = real(n, file, key);
-        else if (k == "fit_row_min")
-          h.fit_row_min = real(n, file, key);
-        else if (k == "fit_row_max")
-          h.fit_row_max = real(n, file, key);
-        else if (k == "filter_whole_roi")
-          h.filter_whole_roi = boolean(n, file, key);
-        else if (k == "gamma")
-          h.gamma = real(n, file, key);
-        else if (k == "depth_edge_px")
-          h.depth_edge_px = integer(n, file, key);
-        else
-          fail(file, key, "unknown parameter");
-      }
-    } else if (name == "edges") {
-      auto& e = p.edges;
-      for (const cv::FileNode& n : sec) {
-        const std::string k = n.name(), key = "edges." + k;
-        if (k == "side_clip_px")
-          e.side_clip_px = integer(n, file, key);
-        else if (k == "top_offset_factor")
-          e.top_offset_factor = real(n, file, key);
-        else if (k == "max_saturation")
-          e.max_saturation = integer(n, file, key);
-        else if (k == "canny_low")
-          e.canny_low = real(n, file, key);
-        else if (k == "canny_high")
-          e.canny_high = real(n, file, key);
-        else if (k == "hough_rho")
-          e.hough_rho = real(n, file, key);
-        else if (k == "hough_theta")
-          e.hough_theta = real(n, file, key);
-        else if (k == "min_line_fraction")
-          e.min_line_fraction = real(n, file, key);
-        else if (k == "max_line_gap")
-          e.max_line_gap = integer(n, file, key);
-        else if (k == "max_slope")
-          e.max_slope = real(n, file, key);
-        else if (k == "max_pair_distance_px")
-          e.max_pair_distance_px = integer(n, file, key);
-        else
-          fail(file, key, "unknown parameter");
-      }
-    } else if (name == "cell") {
-      for (const cv::FileNode& n : sec) {
-        const std::string k = n.name(), key = "cell." + k;
-        if (k == "envelope_thickness")
-          p.cell.envelope_thickness = real(n, file, key);
-        else if (k == "notch_offset")
-          p.cell.notch_offset = real(n, file, key);
-        else if (k == "min_stack_height")
-          p.cell.min_stack_height = real(n, file, key);
-        else if (k == "max_notches")
-          p.cell.max_notches = integer(n, file, key);
-        else
-          fail(file, key, "unknown parameter");
-      }
-    } else {
-      fail(file, name, "unknown section (hardware, edges, cell, roi)");
-    }
-  }
-}
+inline const Field<ED> kEdges[] = {
+    {"side_clip_px", &ED::side_clip_px, 0, 1000, "px"},
+    {"top_offset_factor", &ED::top_offset_factor, 0, 20, ""},
+    {"max_saturation", &ED::max_saturation, 0, 255, ""},
+    {"canny_low", &ED::canny_low, 0, 10000, ""},
+    {"canny_high", &ED::canny_high, 0, 10000, ""},
+    {"hough_rho", &ED::hough_rho, 0.1, 100, "px"},
+    {"hough_theta", &ED::hough_theta, 1e-4, 3.14159, "rad"},
+    {"min_line_fraction", &ED::min_line_fraction, 0, 1, ""},
+    {"max_line_gap", &ED::max_line_gap, 0, 1000, "px"},
+    {"max_slope", &ED::max_slope, 0, 10, ""},
+    {"max_pair_distance_px", &ED::max_pair_distance_px, 1, 10000, "px"},
+};
+
+// Paper envelopes are 0.05–5 mm thick; a notch sticks out 1–100 mm; the stack-top
+// threshold 5–500 mm; a frame holds at most 256 notches.
+inline const Field<CG> kCell[] = {
+    {"envelope_thickness", &CG::envelope_thickness, 5e-5, 0.005, "m"},
+    {"notch_offset", &CG::notch_offset, 0.001, 0.1, "m"},
+    {"min_stack_height", &CG::min_stack_height, 0.005, 0.5, "m"},
+    {"max_notches", &CG::max_notches, 1, 256, ""},
+};
+
+inline const Field<ExampleDetectParams> kTop[] = {
+    {"roi", +[](const Node& n, ExampleDetectParams& p, const std::string& file,
+                const std::string& key) { p.hw.roi = p.edges.roi = read_rect(n, file, key); }},
+    {"hardware", +[](const Node& n, ExampleDetectParams& p, const std::string& file,
+                     const std::string& key) { stackpick::io::read_fields(n, p.hw, kHardware, file, key); }},
+    {"edges", +[](const Node& n, ExampleDetectParams& p, const std::string& file,
+                  const std::string& key) { stackpick::io::read_fields(n, p.edges, kEdges, file, key); }},
+    {"cell", +[](const Node& n, ExampleDetectParams& p, const std::string& file,
+                 const std::string& key) { stackpick::io::read_fields(n, p.cell, kCell, file, key); }},
+};
 
 }  // namespace detect_params_detail
 
-/// Loads and checks a parameter file. @throws stackpick::InvalidArgument "<file>: <key>".
-inline ExampleDetectParams load_detect_params(const std::string& file) {
+/// Reads and checks a parameter document already parsed (the fuzzer's entry point).
+/// @throws stackpick::InvalidArgument "<file>: <key>".
+inline ExampleDetectParams detect_params_from_document(const stackpick::io::Node& root,
+                                                       const std::string& file) {
   using namespace detect_params_detail;
   ExampleDetectParams p;
-  // OpenCV's parser reports some malformed files with cv::Exception, others with
-  // std::length_error (an empty key, ": 50") and some only when the tree is walked
-  // (FileNode::name() of a damaged map): tests/fuzz/regressions/detect_params.
-  cv::FileStorage fs;
-  bool opened = false;
-  try {
-    opened = fs.open(file, cv::FileStorage::READ);
-  } catch (const std::exception&) {
-    fail(file, "file", "is not valid YAML/JSON for cv::FileStorage");
-  }
-  if (!opened) fail(file, "file", "cannot be opened");
-  try {
-    read_sections(fs.root(), file, p);
-  } catch (const stackpick::InvalidArgument&) {
-    throw;
-  } catch (const std::exception&) {
-    fail(file, "file", "is not valid YAML/JSON for cv::FileStorage");
-  }
+  if (root.kind != Node::Kind::Null) stackpick::io::read_fields(root, p, kTop, file);
   try {
     stackpick::validate(p.hw);
     stackpick::validate(p.edges);
@@ -187,4 +119,9 @@ inline ExampleDetectParams load_detect_params(const std::string& file) {
                                      std::string(e.what()).substr(e.argument().size() + 2));
   }
   return p;
+}
+
+/// Loads and checks a parameter file. @throws stackpick::InvalidArgument "<file>: <key>".
+inline ExampleDetectParams load_detect_params(const std::string& file) {
+  return detect_params_from_document(stackpick::io::read_document(file), file);
 }

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <stackpick/vision/camera_file.hpp>
 
@@ -82,5 +83,51 @@ int main(int argc, char** argv) {
       << "%YAML:1.0\n---\nhardware:\n  side_clip_px: 10\n  gamma: 2.2\nedges:\n  max_pair_distance_px: 50\n";
   std::ofstream(d + "params_unknown.yaml") << "%YAML:1.0\n---\nhardware:\n  bilateral_size: 9\n";
   std::ofstream(d + "params_bad.yaml") << "%YAML:1.0\n---\nhardware:\n  gaussian_ksize: 4\n";
+  // Out-of-range camera files (docs/errors.md): the cell-model layout with one change.
+  const auto camera_text = [](const std::string& size, const std::string& k, const std::string& dt) {
+    return "%YAML:1.0\n---\n" + size +
+           "\ncamera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: " + dt + "\n   data: [ " + k +
+           " ]\ndistortion_model: none\ndepth_scale: 0.001\n"
+           "world_T_camera: [ 0., 1., 0., 0.80, 1., 0., 0., 0., 0., 0., -1., 1.0, 0., 0., 0., 1. ]\n";
+  };
+  const std::string hd = "image_width: 1280\nimage_height: 720",
+                    k_good = "640., 0., 640., 0., 640., 360., 0., 0., 1.";
+  std::ofstream(d + "camera_pp.yaml") << camera_text(hd, "640., 0., 1e12, 0., 640., 1e12, 0., 0., 1.", "d");
+  std::ofstream(d + "camera_fx.yaml") << camera_text(hd, "1e-300, 0., 640., 0., 640., 360., 0., 0., 1.", "d");
+  std::ofstream(d + "camera_dt.yaml") << camera_text(hd, k_good, "u");
+  std::ofstream(d + "camera_wide.yaml")
+      << camera_text("image_width: 2147483647\nimage_height: 720", k_good, "d");
+  std::ofstream(d + "camera_tiny.yaml")
+      << camera_text("image_width: 20\nimage_height: 20", "20., 0., 10., 0., 20., 10., 0., 0., 1.", "d");
+  ok = ok && write(d + "tiny_color.png", cv::Mat(20, 20, CV_8UC3, cv::Scalar(90, 90, 90))) &&
+       write(d + "tiny_depth.png", cv::Mat(20, 20, CV_16UC1, cv::Scalar(1000)));
+  // A PNG whose header claims 100000 x 100000 pixels (only the signature and IHDR).
+  {
+    const unsigned char png[] = {0x89, 'P',  'N', 'G', '\r', '\n', 0x1A, '\n', 0,    0, 0,
+                                 13,   'I',  'H', 'D', 'R',  0,    1,    0x86, 0xA0, 0, 1,
+                                 0x86, 0xA0, 8,   2,   0,    0,    0,    0,    0,    0, 0};
+    std::ofstream(d + "huge_header.png", std::ios::binary)
+        .write(reinterpret_cast<const char*>(png), sizeof png);
+  }
+  // The colour frame with a damaged ancillary chunk: libpng warns on stderr by itself.
+  {
+    std::vector<uchar> buf;
+    frame(0, c, z);
+    cv::imencode(".png", c, buf);
+    const unsigned char text_chunk[] = {0, 0,   0,   5,   't',  'E',  'X',  't', 'a',
+                                        0, 'b', 'c', 'd', 0xDE, 0xAD, 0xBE, 0xEF};
+    buf.insert(buf.begin() + 33, text_chunk, text_chunk + sizeof text_chunk);  // after the IHDR chunk
+    std::ofstream(d + "warn.png", std::ios::binary)
+        .write(reinterpret_cast<const char*>(buf.data()), std::streamsize(buf.size()));
+  }
+  std::ofstream(d + "params_thick.yaml") << "cell:\n  envelope_thickness: 1e300\n";
+  std::ofstream(d + "params_list.yaml") << "- hardware\n- edges\n";
+  std::ofstream(d + "frames_tiny_ts.csv") << "timestamp,color,depth\n1e-320,seq_color_0.png,seq_depth_0.png\n"
+                                             "0.0736,seq_color_1.png,seq_depth_1.png\n";
+  {
+    std::ofstream many(d + "frames_too_many.csv");
+    many << "timestamp,color,depth\n";
+    for (int i = 0; i <= 100000; ++i) many << i << ",color.png,depth.png\n";
+  }
   return ok ? 0 : 1;
 }

@@ -16,3 +16,9 @@ add_test(NAME "example: stackpick-render"
   COMMAND stackpick-render --out ${_scratch}/sequence --frames 3 --fps 15 --seed 3 --glare --clutter
           --distortion=-0.05,0.06,0.0005,-0.0005,-0.02 --separate-depth --check)
 set_tests_properties("example: stackpick-render" PROPERTIES LABELS example)
+
+# Output safety and refused numbers (docs/errors.md "stackpick-render").
+add_test(NAME "example: stackpick-render outputs are replaced whole or not at all"
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-render> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/outputs
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_render_outputs.cmake)
+set_tests_properties("example: stackpick-render outputs are replaced whole or not at all" PROPERTIES LABELS example)

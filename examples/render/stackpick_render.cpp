@@ -8,6 +8,12 @@
 // truth.json mirrors stackpick-detect's output ("frames" with "notches" and "stacks",
 // "conveyor_velocity") plus truth-only fields (notch index, the trapezoid's edge pixels,
 // the exposure used). Errors: a one-line message on stderr and exit code 2.
+//
+// The folder is written as a whole (examples/support/atomic_output.hpp): the frames go
+// to a staging folder beside --out, which replaces --out only when every file is
+// written, so a failed render leaves an existing dataset as it was and a re-used folder
+// holds only the new run's files. A non-empty folder not written by a stackpick tool is
+// refused without --force. At most 100 000 frames; progress on stderr.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -23,6 +29,9 @@
 
 #include <stackpick/sim/renderer.hpp>
 #include <stackpick/vision/camera_file.hpp>
+
+#include "../support/atomic_output.hpp"
+#include "../support/cli_checks.hpp"
 
 namespace fs = std::filesystem;
 using namespace stackpick;
@@ -63,14 +72,19 @@ Posed camera_pose(double height, double tilt) {
   return T;
 }
 
-void write_png(const fs::path& path, const cv::Mat& image) {
+/// Most frames one render writes (--frames, or --duration × --fps).
+constexpr long long kMaxFrames = 100000;
+
+void write_png(const stackpick_tools::OutputDir& out, const std::string& rel, const cv::Mat& image) {
+  std::vector<uchar> buf;
   bool ok = false;
   try {
-    ok = cv::imwrite(path.string(), image);
+    ok = cv::imencode(".png", image, buf);
   } catch (const cv::Exception&) {
     ok = false;
   }
-  if (!ok) throw Failure{path.string() + ": cannot write the image"};
+  if (!ok) throw Failure{out.shown(rel) + ": cannot encode the image"};
+  out.write(rel, buf.data(), buf.size());
 }
 
 json frame_json(const RgbdFrame& f, const std::string& color, const std::string& depth) {
@@ -140,49 +154,60 @@ int main(int argc, char** argv) {
        check = false;
   std::string format = "yaml";
 
-  app.add_option("--out,-o", out_dir, "output folder (created)")->required();
-  app.add_option("--frames,-n", frames, "number of frames (default: 1, or duration × fps)")
+  using stackpick_tools::finite_range;
+  bool force = false;
+  app.add_option("--out,-o", out_dir, "output folder (created; replaced as a whole when the render succeeds)")
+      ->required();
+  app.add_flag("--force", force,
+               "replace --out even when it is a non-empty folder not written by a stackpick tool");
+  app.add_option("--frames,-n", frames, "number of frames (default: 1, or duration × fps; at most 100000)")
       ->check(CLI::Range(1, 100000));
-  app.add_option("--duration", duration, "sequence length, s")->check(CLI::Range(0.0, 3600.0));
-  app.add_option("--fps", fps, "frame rate, Hz")->check(CLI::Range(0.1, 1000.0))->capture_default_str();
-  app.add_option("--start", start, "time of the first frame, s")->capture_default_str();
-  app.add_option("--speed", speed, "belt speed along +y_W, m/s")
-      ->check(CLI::Range(-1.0, 1.0))
+  app.add_option("--duration", duration, "sequence length, s (duration × fps at most 100000 frames)")
+      ->check(finite_range(0.0, 3600.0));
+  app.add_option("--fps", fps, "frame rate, Hz")->check(finite_range(0.1, 1000.0))->capture_default_str();
+  app.add_option("--start", start, "time of the first frame, s")
+      ->check(finite_range(-1e6, 1e6))
       ->capture_default_str();
-  app.add_option("--seed", seed, "noise seed")->capture_default_str();
+  app.add_option("--speed", speed, "belt speed along +y_W, m/s")
+      ->check(finite_range(-1.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--seed", seed, "noise seed, 0 to 4294967295")
+      ->check(CLI::Range(std::uint64_t(0), std::uint64_t(4294967295ULL)))
+      ->capture_default_str();
   app.add_option("--illuminance", lux, "illuminance on the belt, lux (thesis: 42-418)")
-      ->check(CLI::Range(1.0, 100000.0))
+      ->check(finite_range(1.0, 100000.0))
       ->capture_default_str();
   app.add_option("--exposure", exposure, "exposure mode")
       ->check(CLI::IsMember({"auto", "fixed"}))
       ->capture_default_str();
   app.add_option("--exposure-time", exposure_time, "fixed exposure time, s")
-      ->check(CLI::Range(1e-5, 1.0))
+      ->check(finite_range(1e-5, 1.0))
       ->capture_default_str();
-  app.add_option("--gain", gain, "fixed analog gain")->check(CLI::Range(1.0, 64.0))->capture_default_str();
+  app.add_option("--gain", gain, "fixed analog gain")->check(finite_range(1.0, 64.0))->capture_default_str();
   app.add_option("--camera-height", height, "camera height above the belt, m")
-      ->check(CLI::Range(0.3, 5.0))
+      ->check(finite_range(0.3, 5.0))
       ->capture_default_str();
   app.add_option("--camera-tilt", tilt,
                  "tilt about y_W, rad (camera moved toward -x_W, still aimed at the line)")
-      ->check(CLI::Range(-1.2, 1.2))
+      ->check(finite_range(-1.2, 1.2))
       ->capture_default_str();
   app.add_option("--colors", colors, "stack colours, cycled: names or B:G:R (e.g. white,manila,blue)")
       ->delimiter(',');
   app.add_option("--distortion", distortion, "plumb_bob k1,k2,p1,p2,k3 of the colour lens")
       ->delimiter(',')
-      ->expected(5);
+      ->expected(5)
+      ->check(finite_range(-100.0, 100.0));
   app.add_option("--stacks", stacks, "complete stacks in the line")
       ->check(CLI::Range(0, 100))
       ->capture_default_str();
   app.add_option("--variation", variation, "per-envelope brightness variation (relative std)")
-      ->check(CLI::Range(0.0, 0.4))
+      ->check(finite_range(0.0, 0.4))
       ->capture_default_str();
   app.add_option("--samples", samples, "supersampling grid per axis at edges")
       ->check(CLI::Range(1, 16))
       ->capture_default_str();
   app.add_option("--blur", blur, "lens blur (Gaussian sigma), px; real lenses ~0.5")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(finite_range(0.0, 10.0))
       ->capture_default_str();
   app.add_flag("--glare", glare, "add a specular glare patch on the belt");
   app.add_flag("--clutter", clutter, "add a cardboard box riding on the belt");
@@ -204,8 +229,16 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (frames == 0) frames = duration > 0 ? std::max(1, static_cast<int>(std::lround(duration * fps))) : 1;
+    if (frames == 0) {
+      const double n = duration > 0 ? std::round(duration * fps) : 1.0;
+      if (!(n <= double(kMaxFrames)))
+        throw Failure{"--duration, --fps: " + std::to_string(duration) + " s at " + std::to_string(fps) +
+                      " Hz is more than " + std::to_string(kMaxFrames) + " frames"};
+      frames = std::max(1, static_cast<int>(n));
+    }
     const bool sequence = frames > 1 || duration > 0;
+    if (!std::isfinite(start + (frames - 1) / fps))
+      throw Failure{"--start, --fps: the last frame's time is not finite"};
 
     CellScene scene;
     scene.belt.speed = speed;
@@ -233,29 +266,26 @@ int main(int argc, char** argv) {
     depth.noise = !no_noise;
     std::optional<DepthCameraSetup> depth_cam;
     if (separate_depth) depth_cam = DepthCameraSetup{};
+    // Everything that can be refused is checked before the output folder is touched.
     const RgbdRenderer renderer(k, camera_pose(height, tilt), color, depth, depth_cam);
+    const std::string camera_text =
+        format_camera_file(renderer.camera_file(), format == "json", "camera." + format);
+    const std::string camera_yaml =
+        format == "yaml" ? camera_text : format_camera_file(renderer.camera_file(), false, "camera.yaml");
 
-    const fs::path out(out_dir);
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec) throw Failure{out.string() + ": cannot create the folder (" + ec.message() + ")"};
+    stackpick_tools::OutputDir out(out_dir, "stackpick-render", force);
     if (sequence) {
-      fs::create_directories(out / "color", ec);
-      fs::create_directories(out / "depth", ec);
-      if (ec) throw Failure{out.string() + ": cannot create color/ and depth/ (" + ec.message() + ")"};
+      out.make_dir("color");
+      out.make_dir("depth");
     }
-    save_camera_file((out / ("camera." + format)).string(), renderer.camera_file());
-    if (format != "yaml") save_camera_file((out / "camera.yaml").string(), renderer.camera_file());
+    out.write("camera." + format, camera_text);
+    if (format != "yaml") out.write("camera.yaml", camera_yaml);
 
     json truth;
     truth["frames"] = json::array();
-    std::ofstream csv;
-    if (sequence) {
-      csv.open(out / "frames.csv");
-      if (!csv) throw Failure{(out / "frames.csv").string() + ": cannot write"};
-      csv << "timestamp,color,depth\n";
-    }
+    std::string csv = sequence ? "timestamp,color,depth\n" : "";
     RgbdFrame f;
+    const int every = std::max(1, std::min(frames / 20, 10));
     for (int i = 0; i < frames; ++i) {
       const double t = start + i / fps;
       renderer.render(scene, t, seed + static_cast<std::uint64_t>(i), f);
@@ -263,23 +293,20 @@ int main(int argc, char** argv) {
       std::snprintf(name, sizeof name, "%06d.png", i);
       const std::string c = sequence ? std::string("color/") + name : "color.png";
       const std::string d = sequence ? std::string("depth/") + name : "depth.png";
-      write_png(out / c, f.color);
-      write_png(out / d, f.depth);
+      write_png(out, c, f.color);
+      write_png(out, d, f.depth);
       if (sequence) {
         char row[96];
         std::snprintf(row, sizeof row, "%.6f,", t);
-        csv << row << c << ',' << d << '\n';
+        csv += row + c + ',' + d + '\n';
       }
       truth["frames"].push_back(frame_json(f, c, d));
-      if (frames > 1 && (i + 1 == frames || (i + 1) % std::max(1, frames / 20) == 0))
+      if (frames > 1 && (i + 1 == frames || (i + 1) % every == 0))
         std::fprintf(stderr, "\rstackpick-render: frame %d/%d (t = %.3f s, %zu notches)", i + 1, frames, t,
                      f.truth.notches.size());
     }
     if (frames > 1) std::fprintf(stderr, "\n");
-    if (sequence) {
-      csv.close();
-      if (!csv) throw Failure{(out / "frames.csv").string() + ": write failed"};
-    }
+    if (sequence) out.write("frames.csv", csv);
     truth["conveyor_velocity"] = {{"world", {0.0, speed, 0.0}}, {"speed", std::abs(speed)}, {"std", 0.0}};
     truth["scene"] = {
         {"stacks", stacks},
@@ -292,22 +319,23 @@ int main(int argc, char** argv) {
         {"seed", seed},
         {"glare", glare},
         {"clutter", clutter}};
-    std::ofstream tj(out / "truth.json");
-    tj << truth.dump(1) << '\n';
-    tj.close();
-    if (!tj) throw Failure{(out / "truth.json").string() + ": write failed"};
+    out.write("truth.json", truth.dump(1) + "\n");
+    out.commit();
     std::printf("stackpick-render: wrote %d frame%s to %s (%s, camera.%s, truth.json)\n", frames,
-                frames > 1 ? "s" : "", out.string().c_str(), sequence ? "frames.csv" : "color.png, depth.png",
+                frames > 1 ? "s" : "", out_dir.c_str(), sequence ? "frames.csv" : "color.png, depth.png",
                 format.c_str());
     if (check) {
       try {
-        check_output(out, sequence, renderer, frames);
+        check_output(fs::path(out_dir), sequence, renderer, frames);
       } catch (const Failure& e) {
         std::fprintf(stderr, "stackpick-render: check failed: %s\n", e.message.c_str());
         return 1;
       }
       std::printf("stackpick-render: read back and checked\n");
     }
+  } catch (const stackpick_tools::OutputError& e) {
+    std::fprintf(stderr, "stackpick-render: %s\n", e.what());
+    return 2;
   } catch (const Failure& e) {
     std::fprintf(stderr, "stackpick-render: %s\n", e.message.c_str());
     return 2;

@@ -24,7 +24,7 @@ set(STACKPICK_FUZZ_SANITIZE "fuzzer,address,undefined" CACHE STRING "-fsanitize=
 
 add_library(stackpick_fuzz_common INTERFACE)
 target_include_directories(stackpick_fuzz_common INTERFACE ${_root}/include ${_root}/examples/detect
-                           ${CMAKE_CURRENT_SOURCE_DIR})
+                           ${_root}/examples/cell_sim ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stackpick_fuzz_common INTERFACE Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
                       CLI11::CLI11)
 target_include_directories(stackpick_fuzz_common SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
@@ -41,6 +41,7 @@ endfunction()
 
 stackpick_fuzzer(fuzz_camera_file fuzz_camera_file.cpp)
 stackpick_fuzzer(fuzz_detect_params fuzz_detect_params.cpp)
+stackpick_fuzzer(fuzz_cell_config fuzz_cell_config.cpp)
 stackpick_fuzzer(fuzz_sequence_csv fuzz_sequence_csv.cpp)
 stackpick_fuzzer(fuzz_detect_hw fuzz_detect.cpp)
 stackpick_fuzzer(fuzz_detect_edges fuzz_detect.cpp STACKPICK_FUZZ_EDGES)

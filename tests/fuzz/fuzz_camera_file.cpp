@@ -1,5 +1,5 @@
-// libFuzzer target: load_camera_file() on arbitrary bytes (YAML, JSON or XML as
-// cv::FileStorage detects it). Bad input must be stackpick::InvalidArgument naming the
+// libFuzzer target: load_camera_file() on arbitrary bytes (the YAML subset or JSON of
+// stackpick::io; no input may take longer than scripts/fuzz's 2 s timeout). Bad input must be stackpick::InvalidArgument naming the
 // file; a file that loads must satisfy the loader's documented guarantees and survive a
 // save/load round trip unchanged.
 #include <cmath>
@@ -17,7 +17,11 @@
 namespace {
 
 void check_intrinsics(const stackpick::CameraIntrinsicsd& k) {
-  STACKPICK_FUZZ_REQUIRE(k.width > 0 && k.height > 0);
+  // The documented physical ranges (vision/camera_file.hpp).
+  STACKPICK_FUZZ_REQUIRE(k.width >= 16 && k.width <= 16384 && k.height >= 16 && k.height <= 16384);
+  STACKPICK_FUZZ_REQUIRE(static_cast<long long>(k.width) * k.height <= (1LL << 25));
+  STACKPICK_FUZZ_REQUIRE(k.cx >= -0.25 * k.width && k.cx <= 1.25 * k.width);
+  STACKPICK_FUZZ_REQUIRE(k.cy >= -0.25 * k.height && k.cy <= 1.25 * k.height);
   STACKPICK_FUZZ_REQUIRE(std::isfinite(k.fx) && k.fx > 0 && std::isfinite(k.fy) && k.fy > 0);
   STACKPICK_FUZZ_REQUIRE(std::isfinite(k.cx) && std::isfinite(k.cy));
   for (double c : k.coeffs) STACKPICK_FUZZ_REQUIRE(std::isfinite(c));
@@ -37,8 +41,6 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size > 8192) return -1;
-  if (stackpick_fuzz::opencv_yaml_hang_suspect(data, size))
-    return -1;  // camera files are a few hundred bytes
   auto& s = stackpick_fuzz::scratch();
   const std::string path = s.write("camera", data, size);
   stackpick::CameraFile cam;
@@ -49,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   check_intrinsics(cam.intrinsics);
-  STACKPICK_FUZZ_REQUIRE(std::isfinite(cam.depth_scale) && cam.depth_scale > 0);
+  STACKPICK_FUZZ_REQUIRE(cam.depth_scale >= 1e-6 && cam.depth_scale <= 1.0);
   STACKPICK_FUZZ_REQUIRE(cam.world_T_camera.matrix().allFinite());
   STACKPICK_FUZZ_REQUIRE(cam.depth_intrinsics.has_value() == cam.color_T_depth.has_value());
   if (cam.depth_intrinsics) check_intrinsics(*cam.depth_intrinsics);

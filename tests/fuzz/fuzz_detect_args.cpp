@@ -98,6 +98,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::ostringstream out, err;
   detect_app::RunOptions opt;
   opt.write_files = false;
+  opt.quiet_decoders = false;  // keep the sanitizers' reports on stderr
   const int rc = detect_app::run_detect(int(argv.size()), argv.data(), out, err, opt);
   if (rc == 2) {
     STACKPICK_FUZZ_REQUIRE(out.str().empty());
@@ -106,7 +107,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   STACKPICK_FUZZ_REQUIRE(rc == 0);
-  STACKPICK_FUZZ_REQUIRE(err.str().empty());
+  STACKPICK_FUZZ_REQUIRE(err.str().empty() ||
+                         err.str().rfind("\rstackpick-detect: frame", 0) == 0);  // --progress
   const std::string text = out.str();
   if (text.empty() || text.rfind("stackpick-detect: find", 0) == 0) return 0;  // --json, --help
   const auto doc = nlohmann::json::parse(text, nullptr, false);

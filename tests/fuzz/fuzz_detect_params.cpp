@@ -16,7 +16,6 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size > 8192) return -1;
-  if (stackpick_fuzz::opencv_yaml_hang_suspect(data, size)) return -1;
   const std::string path = stackpick_fuzz::scratch().write("params", data, size);
   try {
     const ExampleDetectParams p = load_detect_params(path);

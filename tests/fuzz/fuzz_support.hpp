@@ -28,28 +28,6 @@ namespace stackpick_fuzz {
     if (!(cond)) ::stackpick_fuzz::fail(#cond); \
   } while (false)
 
-/// OpenCV 4.6's YAML reader never returns from cv::FileStorage::open() on some
-/// malformed files with a "---" document marker in an unexpected place, e.g.
-/// "%YAML:1.0\n---\n  a: 1\ne---\n" or a second "----" line
-/// (tests/fuzz/regressions/*/opencv_yaml_hang*.yaml). Not a stackpick bug and not
-/// fixable here short of a YAML pre-parser, so the file-loader targets skip inputs with
-/// a "---" anywhere but right after the first line (the one marker cv::FileStorage
-/// writes; stackpick's files are single documents). STACKPICK_FUZZ_NO_GUARD=1 turns
-/// this off.
-inline bool opencv_yaml_hang_suspect(const std::uint8_t* data, std::size_t size) {
-  static const bool off = std::getenv("STACKPICK_FUZZ_NO_GUARD") != nullptr;
-  if (off) return false;
-  std::size_t first_eol = 0;
-  while (first_eol < size && data[first_eol] != '\n') ++first_eol;
-  for (std::size_t i = 0; i + 2 < size; ++i)
-    if (data[i] == '-' && data[i + 1] == '-' && data[i + 2] == '-') {
-      const bool header_marker = i == first_eol + 1 && (i + 3 == size || data[i + 3] == '\n');
-      if (!header_marker) return true;
-      i += 2;
-    }
-  return false;
-}
-
 class Scratch {
  public:
   Scratch() {

@@ -242,3 +242,37 @@ TEST_CASE("saving refuses what loading would refuse", "[vision][camera_file][err
   f.depth_intrinsics = CameraIntrinsicsd{};
   CHECK_THROWS_WITH(save_camera_file(scratch("d.yaml"), f), Contains("color_T_depth"));
 }
+
+TEST_CASE("camera files out of their physical ranges are refused by field, before anything is allocated",
+          "[vision][camera_file][errors]") {
+  // image_width 2^31 - 1 (bad_alloc in the detector's tables), 4294968576 (read as 1280
+  // through a 32-bit wrap), a principal point 1e12 px away (a stack 8.2e7 m thick), a
+  // focal length of 1e-300 (blamed on world_T_camera), an 8-bit matrix type that clamps
+  // 640 to 255, depth units of a kilometre.
+  check_bad(variant("huge_width", "image_width: 1280", "image_width: 2147483647"), "image_width",
+            "[16, 16384] px");
+  check_bad(variant("wrapped_width", "image_width: 1280", "image_width: 4294968576"), "image_width",
+            "got 4294968576");
+  check_bad(
+      variant("area", "image_width: 1280\nimage_height: 720", "image_width: 16384\nimage_height: 16384"),
+      "image_width", "pixels");
+  check_bad(
+      variant("far_pp", "data: [ 640., 0., 640., 0., 640., 360.", "data: [ 640., 0., 1e12, 0., 640., 1e12"),
+      "camera_matrix", "principal point cx");
+  check_bad(variant("tiny_fx", "data: [ 640., 0., 640.", "data: [ 1e-300, 0., 640."), "camera_matrix",
+            "focal length fx must be in");
+  check_bad(variant("dt_u", "dt: d\n   data: [ 640.", "dt: u\n   data: [ 640."), "camera_matrix.dt",
+            "must be d or f");
+  check_bad(variant("km_units", "depth_scale: 0.001", "depth_scale: 1000"), "depth_scale", "[1e-06, 1]");
+  check_bad(variant("far_pose", "0., 0., -1., 1.0,", "0., 0., -1., 1e6,"), "world_T_camera",
+            "from the origin");
+  check_bad(variant("unknown", "depth_scale: 0.001", "depth_scale: 0.001\ndepth_scael: 0.001"), "depth_scael",
+            "unknown key");
+  // ROS camera_info's and OpenCV calibration's own keys are skipped, not refused.
+  const std::string ros =
+      variant("ros_keys", "depth_scale: 0.001",
+              "depth_scale: 0.001\ncamera_name: d455\nprojection_matrix:\n  rows: 3\n  cols: 4\n"
+              "  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]\navg_reprojection_error: 0.2");
+  CHECK_NOTHROW(load_camera_file(ros));
+  std::remove(ros.c_str());
+}

@@ -187,7 +187,7 @@ TEST_CASE("load_camera_file refuses the fuzzer's damaged matrix headers by name,
           "[vision][camera_file][errors]") {
   // tests/fuzz/regressions/camera_file: an !!opencv-matrix with a non-integer cols (OpenCV
   // allocated 48 GB before any check), ROS rows/cols that overflowed rows * cols, an empty
-  // nested key (std::length_error from cv::FileStorage::open).
+  // nested key (once std::length_error from cv::FileStorage::open; now a line error).
   const std::string dir = std::string(STACKPICK_TEST_DATA_DIR) + "/../fuzz/regressions/camera_file/";
   for (const char* name :
        {"opencv_matrix_bad_cols.yaml", "rows_cols_int_overflow.yaml", "empty_key_length_error.yaml"}) {

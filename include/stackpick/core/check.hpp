@@ -12,6 +12,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <type_traits>
 
@@ -30,18 +32,26 @@ throw_invalid_argument(const std::string& argument, const std::string& reason) {
   throw InvalidArgument(argument, reason);
 }
 
+/// The shortest decimal that reads back as @p v ("0.5", "2", "1e-09", "4294967295").
+inline std::string number_text(double v) {
+  char buf[32];
+  if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 1e16) {  // integral: no exponent ("120")
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int prec = 1; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
 /// "[lo, hi]" with the shortest exact decimal of each bound.
 template <typename T>
 std::string range_text(T lo, T hi, bool lo_open, bool hi_open) {
   auto num = [](T v) {
     if constexpr (std::is_floating_point_v<T>) {
-      std::string s = std::to_string(static_cast<double>(v));
-      // to_string prints 6 decimals; drop the trailing zeros ("0.500000" -> "0.5").
-      if (s.find('.') != std::string::npos) {
-        while (!s.empty() && s.back() == '0') s.pop_back();
-        if (!s.empty() && s.back() == '.') s.pop_back();
-      }
-      return s;
+      return number_text(static_cast<double>(v));
     } else {
       return std::to_string(v);
     }

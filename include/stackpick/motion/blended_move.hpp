@@ -50,6 +50,7 @@
 
 #include <Eigen/Core>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 
@@ -176,9 +177,8 @@ BlendedMove<Scalar, Dof> blend_moves(const std::vector<JointSamples<Scalar, Dof>
                                      const Eigen::Matrix<Scalar, Dof, 1>& max_velocity,
                                      const BlendParams<Scalar>& p = {}, Accept&& accept = {}) {
   using V = Eigen::Matrix<Scalar, Dof, 1>;
-  auto positive = [](Scalar x) { return std::isfinite(x) && x > Scalar(0); };
-  STACKPICK_CHECK(positive(p.sample_period), "blend.sample_period", "must be finite and > 0");
-  STACKPICK_CHECK(positive(p.joint_acceleration), "blend.joint_acceleration", "must be finite and > 0");
+  stackpick::check_positive(p.sample_period, "blend.sample_period");
+  stackpick::check_positive(p.joint_acceleration, "blend.joint_acceleration");
   STACKPICK_CHECK(p.candidates >= 1, "blend.candidates", "must be >= 1");
   STACKPICK_CHECK(detail::all_finite(max_velocity) && (max_velocity.array() > Scalar(0)).all(),
                   "max_velocity", "must be finite and > 0");

@@ -24,10 +24,12 @@ class ConstantVelocityProfile {
  public:
   using Scalar = Scalar_;
 
-  /// @param[in] T duration (s), finite and > 0. @throws InvalidArgument ("T") otherwise.
+  /// @param[in] T duration (s), finite and > 0, and long enough for its speed 1/T to be
+  /// finite (a subnormal T such as 1e-310 s would sample ∞). @throws InvalidArgument ("T") otherwise.
   explicit ConstantVelocityProfile(Scalar T) : T_(T) {
     detail::check_positive(T, "T");
     rate_ = Scalar(1) / T;
+    STACKPICK_CHECK(std::isfinite(rate_), "T", "is too short: its speed 1/T overflows");
   }
 
   /// The shortest duration (s) whose speed 1/T stays within @p v_max (1/s).

@@ -44,7 +44,9 @@ class DoubleSProfile {
     detail::check_positive(a_max, "a_max");
     detail::check_positive(j_max, "j_max");
     j_ = j_max;
-    if (v_max * j_max >= a_max * a_max) {
+    // Ratios instead of products: v·j and a² overflow for limits near 1e300, which made
+    // the duration infinite.
+    if (v_max / a_max >= a_max / j_max) {
       tj_ = a_max / j_max;
       ta_ = tj_ + v_max / a_max;
     } else {
@@ -57,8 +59,9 @@ class DoubleSProfile {
     } else {
       tv_ = Scalar(0);
       tj_ = a_max / j_max;
-      const Scalar a2j = a_max * a_max / j_max;
-      ta_ = (a2j + std::sqrt(a2j * a2j + Scalar(4) * a_max)) / (Scalar(2) * a_max);
+      // T_a = (a²/j + sqrt(a⁴/j² + 4a)) / 2a, written without a⁴ (eq. 3.26 with q1 − q0 = 1)
+      const Scalar h = a_max / (Scalar(2) * j_max);
+      ta_ = h + std::sqrt(h * h + Scalar(1) / a_max);
       if (ta_ < Scalar(2) * tj_) {
         tj_ = std::cbrt(Scalar(1) / (Scalar(2) * j_max));
         ta_ = Scalar(2) * tj_;

@@ -7,6 +7,7 @@
 
 #include <cmath>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/core/error.hpp"
 
@@ -41,13 +42,10 @@ STACKPICK_DOUBLE_ALIAS(EnvelopeGeometry);
  */
 template <typename Scalar>
 void validate(const EnvelopeGeometry<Scalar>& e) {
-  STACKPICK_CHECK(std::isfinite(e.width) && e.width > Scalar(0), "envelope.width", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(e.height) && e.height > Scalar(0), "envelope.height",
-                  "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(e.thickness) && e.thickness > Scalar(0), "envelope.thickness",
-                  "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(e.notch_offset) && e.notch_offset > Scalar(0), "envelope.notch_offset",
-                  "must be finite and > 0");
+  stackpick::check_positive(e.width, "envelope.width");
+  stackpick::check_positive(e.height, "envelope.height");
+  stackpick::check_positive(e.thickness, "envelope.thickness");
+  stackpick::check_positive(e.notch_offset, "envelope.notch_offset");
   STACKPICK_CHECK(e.notch_offset < e.width / Scalar(2), "envelope.notch_offset",
                   "must be less than half the envelope width (the slice distance width/2 - l_notch)");
   STACKPICK_CHECK(e.envelopes_per_stack > 0, "envelope.envelopes_per_stack", "must be > 0");

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <optional>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 
@@ -82,13 +83,12 @@ std::optional<Scalar> next_standard_bore(Scalar min_bore) {
  */
 template <typename Scalar>
 GripperSizing<Scalar> size_gripper(const GripperSizingParams<Scalar>& p = {}) {
-  STACKPICK_CHECK(std::isfinite(p.stack_mass) && p.stack_mass > Scalar(0), "stack_mass",
-                  "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(p.gravity) && p.gravity > Scalar(0), "gravity", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(p.friction) && p.friction > Scalar(0), "friction", "must be finite and > 0");
+  stackpick::check_positive(p.stack_mass, "stack_mass");
+  stackpick::check_positive(p.gravity, "gravity");
+  stackpick::check_positive(p.friction, "friction");
   STACKPICK_CHECK(std::isfinite(p.safety_factor) && p.safety_factor >= Scalar(1), "safety_factor",
                   "must be finite and >= 1");
-  STACKPICK_CHECK(std::isfinite(p.pressure) && p.pressure > Scalar(0), "pressure", "must be finite and > 0");
+  stackpick::check_positive(p.pressure, "pressure");
   GripperSizing<Scalar> r;
   r.weight = p.stack_mass * p.gravity;
   r.normal_force = r.weight / p.friction;

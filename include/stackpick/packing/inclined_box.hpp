@@ -24,6 +24,7 @@
 #include <cmath>
 #include <string>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/types.hpp"
@@ -64,9 +65,9 @@ STACKPICK_DOUBLE_ALIAS(InclinedBox);
 template <typename Scalar>
 void validate(const InclinedBox<Scalar>& b) {
   STACKPICK_CHECK(detail::all_finite(b.origin), "box.origin", "must be finite");
-  STACKPICK_CHECK(std::isfinite(b.length) && b.length > Scalar(0), "box.length", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(b.breadth) && b.breadth > Scalar(0), "box.breadth", "must be finite and > 0");
-  STACKPICK_CHECK(std::isfinite(b.height) && b.height > Scalar(0), "box.height", "must be finite and > 0");
+  stackpick::check_positive(b.length, "box.length");
+  stackpick::check_positive(b.breadth, "box.breadth");
+  stackpick::check_positive(b.height, "box.height");
   STACKPICK_CHECK(std::isfinite(b.inclination) && std::abs(b.inclination) < pi<Scalar> / Scalar(2),
                   "box.inclination", "must be finite with |theta| < pi/2");
   STACKPICK_CHECK(
@@ -242,8 +243,7 @@ class BoxFill {
    * finite, or longer than the room left in the box.
    */
   void add(Scalar stack_thickness) {
-    STACKPICK_CHECK(std::isfinite(stack_thickness) && stack_thickness > Scalar(0), "stack_thickness",
-                    "must be finite and > 0");
+    stackpick::check_positive(stack_thickness, "stack_thickness");
     STACKPICK_CHECK(
         fits(stack_thickness), "stack_thickness",
         "the stack is longer than the room left in the box (" + std::to_string(room_left()) + " m)");

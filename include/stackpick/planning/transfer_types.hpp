@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/types.hpp"
@@ -145,29 +146,24 @@ STACKPICK_DOUBLE_ALIAS(TransferParams);
  */
 template <typename Scalar>
 void validate(const TransferParams<Scalar>& p) {
-  auto positive = [](Scalar x) { return std::isfinite(x) && x > Scalar(0); };
-  STACKPICK_CHECK(positive(p.sample_period), "transfer.sample_period", "must be finite and > 0");
-  STACKPICK_CHECK(positive(p.joint_acceleration), "transfer.joint_acceleration", "must be finite and > 0");
+  stackpick::check_positive(p.sample_period, "transfer.sample_period");
+  stackpick::check_positive(p.joint_acceleration, "transfer.joint_acceleration");
   STACKPICK_CHECK(std::isfinite(p.via_radius) && p.via_radius >= Scalar(0), "transfer.via_radius",
                   "must be finite and >= 0");
-  STACKPICK_CHECK(positive(p.via_min_radius), "transfer.via_min_radius", "must be finite and > 0");
+  stackpick::check_positive(p.via_min_radius, "transfer.via_min_radius");
   STACKPICK_CHECK(
       std::isfinite(p.via_min_azimuth) && p.via_min_azimuth >= Scalar(0) && p.via_min_azimuth < pi<Scalar>,
       "transfer.via_min_azimuth", "must be in [0, pi)");
   STACKPICK_CHECK(std::isfinite(p.via_opposite) && p.via_opposite > Scalar(0) && p.via_opposite <= pi<Scalar>,
                   "transfer.via_opposite", "must be in (0, pi]");
-  STACKPICK_CHECK(positive(p.max_joint_step), "transfer.max_joint_step", "must be finite and > 0");
+  stackpick::check_positive(p.max_joint_step, "transfer.max_joint_step");
   STACKPICK_CHECK(std::isfinite(p.max_speed_ratio) && p.max_speed_ratio >= Scalar(1),
                   "transfer.max_speed_ratio", "must be finite and >= 1");
   STACKPICK_CHECK(p.probe_samples >= 2, "transfer.probe_samples", "must be >= 2");
-  STACKPICK_CHECK(positive(p.cartesian.linear_velocity), "transfer.cartesian.linear_velocity",
-                  "must be finite and > 0");
-  STACKPICK_CHECK(positive(p.cartesian.linear_acceleration), "transfer.cartesian.linear_acceleration",
-                  "must be finite and > 0");
-  STACKPICK_CHECK(positive(p.cartesian.angular_velocity), "transfer.cartesian.angular_velocity",
-                  "must be finite and > 0");
-  STACKPICK_CHECK(positive(p.cartesian.angular_acceleration), "transfer.cartesian.angular_acceleration",
-                  "must be finite and > 0");
+  stackpick::check_positive(p.cartesian.linear_velocity, "transfer.cartesian.linear_velocity");
+  stackpick::check_positive(p.cartesian.linear_acceleration, "transfer.cartesian.linear_acceleration");
+  stackpick::check_positive(p.cartesian.angular_velocity, "transfer.cartesian.angular_velocity");
+  stackpick::check_positive(p.cartesian.angular_acceleration, "transfer.cartesian.angular_acceleration");
 }
 
 /// A planned transfer: joint samples at increasing times, from just after the start to

@@ -16,6 +16,7 @@
 #include <optional>
 #include <vector>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/types.hpp"
@@ -186,12 +187,11 @@ void validate_belt_frame(const Vector3<Scalar>& belt_direction, const Vector3<Sc
 template <typename Scalar>
 void validate(const ConveyorEstimatorParams<Scalar>& p) {
   validate(p.tracker);
-  STACKPICK_CHECK(std::isfinite(p.window) && p.window > 0.0, "params.window", "must be finite and > 0");
+  stackpick::check_positive(p.window, "params.window");
   STACKPICK_CHECK(std::isfinite(p.outlier_threshold) && p.outlier_threshold > Scalar(1),
                   "params.outlier_threshold", "must be finite and > 1");
   STACKPICK_CHECK(p.max_iterations >= 1, "params.max_iterations", "must be >= 1");
-  STACKPICK_CHECK(std::isfinite(p.track_threshold) && p.track_threshold > Scalar(0), "params.track_threshold",
-                  "must be finite and > 0");
+  stackpick::check_positive(p.track_threshold, "params.track_threshold");
   STACKPICK_CHECK(std::isfinite(p.change_window) && p.change_window > 0.0 && p.change_window < p.window,
                   "params.change_window", "must be finite, > 0 and < window");
   STACKPICK_CHECK(std::isfinite(p.change_threshold) && p.change_threshold > Scalar(0),

@@ -19,6 +19,14 @@ endif()
 find_package(orocos_kdl QUIET)
 if(orocos_kdl_FOUND)
   message(STATUS "stackpick benchmarks: Orocos KDL ${orocos_kdl_VERSION} found, peer comparisons on")
+  # A prebuilt KDL (Debian's: no -march) passes Eigen objects across its ABI; with
+  # -march=native (AVX, AVX-512) Eigen's alignment here would differ from the
+  # library's and the agreement checks read garbage. Every benchmark links KDL, so
+  # this directory keeps the default instruction set.
+  if(CMAKE_CXX_FLAGS MATCHES "-march=|-mavx")
+    string(REGEX REPLACE "-march=[^ ]*|-mavx[^ ]*" "" CMAKE_CXX_FLAGS "${CMAKE_CXX_FLAGS}")
+    message(STATUS "stackpick benchmarks: -march/-mavx dropped from CMAKE_CXX_FLAGS (KDL's Eigen ABI)")
+  endif()
 endif()
 
 set(STACKPICK_VISION_BENCHES vision sim detect tracking)

@@ -1,7 +1,12 @@
 // One Cartesian servo step for the UR10 (thesis ch. 5: FK + Jacobian + DLS), ours
 // against Orocos KDL (ChainFkSolverPos_recursive + ChainIkSolverVel_wdls, whose
 // CartToJnt runs ChainJntToJacSolver itself) and against a hand-written minimal
-// fixed-size Eigen step, on the same 1024 seeded joint configurations.
+// fixed-size Eigen step, on the same seeded joint configurations.
+//
+// Configuration sets by κ = cond(W·J): 0 far (κ ≤ 10), 1 mid (10 < κ ≤ 100), 2 near
+// (100 < κ ≤ 1000), 3 all (κ ≤ 1000, uniform joint angles: the mixture the three come
+// from). The servo and KDL run on each; the worst of the three banded ratios is the
+// headline. Built with the default instruction set (see scripts/bench: KDL's Eigen ABI).
 //
 // Before any timing, the KDL agreement check: with a huge eps every singular value is
 // damped by KDL's wdls and it must equal our normal-equations DLS (thesis formula, and
@@ -14,6 +19,7 @@
 #include <vector>
 
 #include <stackpick/kinematics/ur.hpp>
+#include <stackpick/servo/extreme_eigen.hpp>
 #include <stackpick/servo/servo.hpp>
 
 #include "bench_main.hpp"
@@ -31,12 +37,13 @@ namespace {
 using namespace stackpick;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
-// Configurations a servo spends its time in: κ(W·J) below 10 (the belt workspace is
-// there), and a second set near singularities (17 < κ < 40) where our step computes
-// the exact eigenvalues and the direction probe.
+// 1024 configurations per set; twists shared by all sets.
+constexpr std::size_t kCount = 1024;
 struct Data {
   UrChain chain = ur10<double>();
-  std::vector<Vec6> far_q, near_q;
+  std::vector<Vec6> sets[4];
+  std::vector<Vec6>& far_q = sets[0];
+  std::vector<Vec6>& near_q = sets[2];
   std::vector<Twistd> twists;
   Posed base_T_A;
   Data() {
@@ -45,16 +52,23 @@ struct Data {
     base_T_A = Posed::Identity();
     base_T_A.linear() = Eigen::AngleAxisd(3.141592653589793, Eigen::Vector3d::UnitX()).toRotationMatrix();
     base_T_A.translation() = Eigen::Vector3d(0.8, 0.0, 0.2);
-    while (far_q.size() < 1024 || near_q.size() < 1024) {
+    auto full = [&] {
+      for (const auto& s : sets)
+        if (s.size() < kCount) return false;
+      return true;
+    };
+    while (!full()) {
       Vec6 q;
       for (int j = 0; j < 6; ++j) q(j) = u(g);
       const Eigen::Matrix<double, 6, 6> Jw = weight_jacobian(chain.jacobian(q), 0.5);
       Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(Jw);
       const double k = svd.singularValues()(0) / svd.singularValues()(5);
-      if (k < 10 && far_q.size() < 1024) far_q.push_back(q);
-      if (k > 17 && k < 40 && near_q.size() < 1024) near_q.push_back(q);
+      if (!(k <= 1000)) continue;
+      const int band = k <= 10 ? 0 : k <= 100 ? 1 : 2;
+      if (sets[band].size() < kCount) sets[band].push_back(q);
+      if (sets[3].size() < kCount) sets[3].push_back(q);
     }
-    for (int i = 0; i < 1024; ++i)
+    for (std::size_t i = 0; i < kCount; ++i)
       twists.emplace_back(Eigen::Vector3d(v(g), v(g), v(g)), Eigen::Vector3d(v(g), v(g), v(g)) * 4.0);
   }
 };
@@ -128,10 +142,14 @@ void BM_Stackpick_DlsStep(benchmark::State& state) {
 BENCHMARK(BM_Stackpick_DlsStep);
 
 // The full Servo::step with the default parameters (σ_min damping, certified measure,
-// singularity scaling, speed limits, margins, input checks), twist in frame A.
-void run_servo(benchmark::State& state, const std::vector<Vec6>& qs) {
+// singularity scaling, speed limits, margins, input checks), twist in frame A, on set
+// state.range(0). ServoStepReference: the same with the full eigenvalue solver for the
+// measure and the direction probe (the path the certified one replaces).
+void run_servo(benchmark::State& state, bool reference) {
   const Data& d = data();
+  const std::vector<Vec6>& qs = d.sets[state.range(0)];
   Servo6d servo(d.chain);
+  detail::use_reference_measure(servo, reference);
   std::size_t i = 0;
   for (auto _ : state) {
     auto r = servo.step(qs[i & 1023], d.twists[i & 1023], d.base_T_A, 0.002);
@@ -139,10 +157,89 @@ void run_servo(benchmark::State& state, const std::vector<Vec6>& qs) {
     ++i;
   }
 }
-void BM_Stackpick_ServoStep(benchmark::State& state) { run_servo(state, data().far_q); }
-BENCHMARK(BM_Stackpick_ServoStep);
-void BM_Stackpick_ServoStepNearSingular(benchmark::State& state) { run_servo(state, data().near_q); }
-BENCHMARK(BM_Stackpick_ServoStepNearSingular);
+void BM_Stackpick_ServoStep(benchmark::State& state) { run_servo(state, false); }
+BENCHMARK(BM_Stackpick_ServoStep)->DenseRange(0, 3);
+void BM_Stackpick_ServoStepReference(benchmark::State& state) { run_servo(state, true); }
+BENCHMARK(BM_Stackpick_ServoStepReference)->DenseRange(0, 3);
+
+// The pieces of the near-singular step, on the Gram matrices G = (W·J)ᵀ(W·J) of set
+// state.range(0): the certified extremes (cold start, as in the measure), the full
+// eigenvalue solver they replace, and FK + Jacobian (the direction probe's Jacobian).
+std::vector<Eigen::Matrix<double, 6, 6>> grams(int set) {
+  const Data& d = data();
+  std::vector<Eigen::Matrix<double, 6, 6>> gs;
+  for (const Vec6& q : d.sets[set]) {
+    const Eigen::Matrix<double, 6, 6> Jw = weight_jacobian(d.chain.jacobian(q), 0.5);
+    gs.push_back(Jw.transpose() * Jw);
+  }
+  return gs;
+}
+void BM_Stackpick_ExtremeEigen(benchmark::State& state) {
+  const auto gs = grams(static_cast<int>(state.range(0)));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& G = gs[i & 1023];
+    detail::ExtremeEigen<double, 6> e;
+    const bool ok = e.compute(G, G.trace(), false);
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(e);
+    ++i;
+  }
+}
+BENCHMARK(BM_Stackpick_ExtremeEigen)->DenseRange(0, 2);
+void BM_Eigen_SelfAdjointEigenvalues(benchmark::State& state) {
+  const auto gs = grams(static_cast<int>(state.range(0)));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(gs[i & 1023], Eigen::EigenvaluesOnly);
+    benchmark::DoNotOptimize(es.eigenvalues());
+    ++i;
+  }
+}
+BENCHMARK(BM_Eigen_SelfAdjointEigenvalues)->DenseRange(0, 2);
+void BM_Stackpick_FkJacobian(benchmark::State& state) {
+  const Data& d = data();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    Posed T;
+    Eigen::Matrix<double, 6, 6> J;
+    d.chain.forward_and_jacobian(d.sets[0][i & 1023], T, J);
+    benchmark::DoNotOptimize(T);
+    benchmark::DoNotOptimize(J);
+    ++i;
+  }
+}
+BENCHMARK(BM_Stackpick_FkJacobian);
+
+// How often the certified extremes are inconclusive (the step then runs the full
+// eigenvalue solver), per set: printed before timing.
+[[maybe_unused]] const bool fallbacks_printed = [] {
+  {
+    int by_band[3] = {0, 0, 0};
+    for (const Vec6& q : data().sets[3]) {
+      Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(weight_jacobian(data().chain.jacobian(q), 0.5));
+      const double k = svd.singularValues()(0) / svd.singularValues()(5);
+      ++by_band[k <= 10 ? 0 : k <= 100 ? 1 : 2];
+    }
+    std::printf("mixture set (all kappa <= 1000): %d with kappa <= 10, %d in (10, 100], %d in (100, 1000]\n",
+                by_band[0], by_band[1], by_band[2]);
+  }
+  std::printf("certified extremes inconclusive (full eigenvalue solver used), cold start:\n");
+  const char* names[3] = {"kappa <= 10", "10 < kappa <= 100", "100 < kappa <= 1000"};
+  for (int set = 0; set < 3; ++set) {
+    int failed = 0;
+    long factorisations = 0;
+    const auto gs = grams(set);
+    for (const auto& G : gs) {
+      detail::ExtremeEigen<double, 6> e;
+      failed += !e.compute(G, G.trace(), false);
+      factorisations += e.factorisations();
+    }
+    std::printf("  %-20s %4d of %zu, %.2f Cholesky factorisations per call\n", names[set], failed, gs.size(),
+                double(factorisations) / double(gs.size()));
+  }
+  return true;
+}();
 
 // The same step with DampingMode::Fixed (thesis formula) and the exact measure every cycle.
 void BM_Stackpick_ServoStepExactMeasure(benchmark::State& state) {
@@ -206,8 +303,10 @@ void check_against_kdl() {
   p.singularity_scaling = false;
   Servo6d servo(d.chain, p);
   double worst_jac = 0, worst_plain = 0, worst_weighted = 0, worst_servo = 0;
-  const std::vector<Vec6>* sets[2] = {&d.far_q, &d.near_q};
-  for (const auto* set : sets)
+  std::size_t count = 0;
+  for (int band = 0; band < 3; ++band) {
+    const std::vector<Vec6>* set = &d.sets[band];
+    count += set->size();
     for (std::size_t i = 0; i < set->size(); ++i) {
       const Vec6& q = (*set)[i];
       const Twistd V(d.twists[i].coeffs() * 0.1);  // small: no speed limiting in the servo
@@ -231,7 +330,8 @@ void check_against_kdl() {
       worst_servo = std::max(worst_servo,
                              (r.joint_velocity - qd.data).cwiseAbs().maxCoeff() / std::max(1.0, ours.norm()));
     }
-  std::printf("KDL agreement over %zu configurations (lambda = %.2f, eps = 1e10):\n", 2 * d.far_q.size(),
+  }
+  std::printf("KDL agreement over %zu configurations, kappa <= 1000 (lambda = %.2f, eps = 1e10):\n", count,
               lambda);
   std::printf("  Jacobian vs ChainJntToJacSolver            max |diff| = %.2e\n", worst_jac);
   std::printf("  dls_solve vs wdls (thesis, W = I)          max rel    = %.2e\n", worst_plain);
@@ -247,6 +347,7 @@ void check_against_kdl() {
 // CartToJnt with its own ChainJntToJacSolver), default eps (1e-5) and λ = 0.05.
 void BM_Kdl_ServoStep(benchmark::State& state) {
   const Data& d = data();
+  const std::vector<Vec6>& set = d.sets[state.range(0)];
   const KDL::Chain chain = kdl_ur10();
   KDL::ChainFkSolverPos_recursive fk(chain);
   KDL::ChainIkSolverVel_wdls ik(chain);
@@ -254,7 +355,7 @@ void BM_Kdl_ServoStep(benchmark::State& state) {
   std::vector<KDL::JntArray> qs;
   std::vector<KDL::Twist> vs;
   for (int k = 0; k < 1024; ++k) {
-    qs.push_back(to_kdl(d.far_q[static_cast<std::size_t>(k)]));
+    qs.push_back(to_kdl(set[static_cast<std::size_t>(k)]));
     vs.push_back(to_kdl(d.twists[static_cast<std::size_t>(k)]));
   }
   KDL::JntArray qd(6);
@@ -268,19 +369,35 @@ void BM_Kdl_ServoStep(benchmark::State& state) {
     ++i;
   }
 }
-BENCHMARK(BM_Kdl_ServoStep);
+BENCHMARK(BM_Kdl_ServoStep)->DenseRange(0, 3);
 
 [[maybe_unused]] const bool kdl_checked = (check_against_kdl(), true);
 #endif
 }  // namespace
 
-STACKPICK_BENCH_RATIO("servo step: KDL fk+wdls / Servo::step", "BM_Kdl_ServoStep", "BM_Stackpick_ServoStep");
-STACKPICK_BENCH_RATIO("servo step: KDL fk+wdls / fk+jacobian+dls_solve", "BM_Kdl_ServoStep",
+STACKPICK_BENCH_RATIO("servo step vs KDL, kappa <= 10:          KDL / ours", "BM_Kdl_ServoStep/0",
+                      "BM_Stackpick_ServoStep/0");
+STACKPICK_BENCH_RATIO("servo step vs KDL, 10 < kappa <= 100:    KDL / ours", "BM_Kdl_ServoStep/1",
+                      "BM_Stackpick_ServoStep/1");
+STACKPICK_BENCH_RATIO("servo step vs KDL, 100 < kappa <= 1000:  KDL / ours", "BM_Kdl_ServoStep/2",
+                      "BM_Stackpick_ServoStep/2");
+STACKPICK_BENCH_HEADLINE("servo step vs KDL, HEADLINE (worst band): KDL / ours", "servo step vs KDL, ");
+STACKPICK_BENCH_RATIO("servo step, all kappa <= 1000 (mixture): KDL / ours", "BM_Kdl_ServoStep/3",
+                      "BM_Stackpick_ServoStep/3");
+STACKPICK_BENCH_RATIO("reference (eigen solver) / certified, 10 < kappa <= 100",
+                      "BM_Stackpick_ServoStepReference/1", "BM_Stackpick_ServoStep/1");
+STACKPICK_BENCH_RATIO("reference (eigen solver) / certified, 100 < kappa <= 1000",
+                      "BM_Stackpick_ServoStepReference/2", "BM_Stackpick_ServoStep/2");
+STACKPICK_BENCH_RATIO("eigenvalue solver / certified extremes, 10 < kappa <= 100",
+                      "BM_Eigen_SelfAdjointEigenvalues/1", "BM_Stackpick_ExtremeEigen/1");
+STACKPICK_BENCH_RATIO("eigenvalue solver / certified extremes, 100 < kappa <= 1000",
+                      "BM_Eigen_SelfAdjointEigenvalues/2", "BM_Stackpick_ExtremeEigen/2");
+STACKPICK_BENCH_RATIO("Servo::step 100 < kappa <= 1000 / kappa <= 10", "BM_Stackpick_ServoStep/2",
+                      "BM_Stackpick_ServoStep/0");
+STACKPICK_BENCH_RATIO("KDL fk+wdls / fk+jacobian+dls_solve (kappa <= 10)", "BM_Kdl_ServoStep/0",
                       "BM_Stackpick_DlsStep");
-STACKPICK_BENCH_RATIO("hand-written minimal step / Servo::step", "BM_HandWritten_MinimalStep",
-                      "BM_Stackpick_ServoStep");
+STACKPICK_BENCH_RATIO("hand-written minimal step / Servo::step (kappa <= 10)", "BM_HandWritten_MinimalStep",
+                      "BM_Stackpick_ServoStep/0");
 STACKPICK_BENCH_RATIO("hand-written minimal step / fk+jacobian+dls_solve", "BM_HandWritten_MinimalStep",
                       "BM_Stackpick_DlsStep");
-STACKPICK_BENCH_RATIO("Servo::step near singular / far", "BM_Stackpick_ServoStepNearSingular",
-                      "BM_Stackpick_ServoStep");
 STACKPICK_BENCH_MAIN()

@@ -151,3 +151,12 @@ if(TARGET stackpick_core AND STACKPICK_INSTALL)
       -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/package/bad_component -P ${CMAKE_CURRENT_SOURCE_DIR}/package/expect_configure_failure.cmake)
   set_tests_properties("package: unknown component is refused" PROPERTIES FIXTURES_REQUIRED stackpick_installed LABELS package)
 endif()
+
+# The servo's agreement with Orocos KDL (tests/servo/test_kdl.cpp), when KDL is installed.
+# Default instruction set only: KDL passes Eigen objects across its ABI.
+find_package(orocos_kdl QUIET)
+if(orocos_kdl_FOUND AND TARGET test_servo)
+  target_compile_definitions(test_servo PRIVATE STACKPICK_HAVE_KDL=1)
+  target_include_directories(test_servo SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(test_servo PRIVATE ${orocos_kdl_LIBRARIES})
+endif()

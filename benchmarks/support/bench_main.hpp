@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace stackpick::bench {
@@ -24,6 +25,19 @@ inline std::vector<Ratio>& ratios() {
   static std::vector<Ratio> r;
   return r;
 }
+
+struct Headline {
+  std::string label, prefix;  // the smallest of the ratios whose label starts with prefix
+};
+
+inline std::vector<Headline>& headlines() {
+  static std::vector<Headline> h;
+  return h;
+}
+
+struct HeadlineRegistrar {
+  HeadlineRegistrar(const char* label, const char* prefix) { headlines().push_back({label, prefix}); }
+};
 
 struct RatioRegistrar {
   RatioRegistrar(const char* label, const char* numerator, const char* denominator) {
@@ -61,6 +75,7 @@ inline int run_main(int argc, char** argv) {
   RecordingReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   bool header = false;
+  std::vector<std::pair<std::string, double>> printed;
   for (const Ratio& r : ratios()) {
     // Match by prefix so that argument suffixes ("/1000") can be left off.
     auto find = [&](const std::string& key) -> const double* {
@@ -77,6 +92,16 @@ inline int run_main(int argc, char** argv) {
     }
     std::printf("RATIO  %-52s %8.2fx   (%s / %s)\n", r.label.c_str(), *a / *b, r.slower.c_str(),
                 r.faster.c_str());
+    printed.emplace_back(r.label, *a / *b);
+  }
+  for (const Headline& h : headlines()) {
+    double worst = 0;
+    int n = 0;
+    for (const auto& [label, value] : printed)
+      if (label.rfind(h.prefix, 0) == 0 && (n++ == 0 || value < worst)) worst = value;
+    if (n > 0)
+      std::printf("RATIO  %-52s %8.2fx   (worst of %d: %s...)\n", h.label.c_str(), worst, n,
+                  h.prefix.c_str());
   }
   benchmark::Shutdown();
   return 0;
@@ -90,6 +115,11 @@ inline int run_main(int argc, char** argv) {
 #define STACKPICK_BENCH_RATIO(label, numerator, denominator)                                 \
   static ::stackpick::bench::RatioRegistrar STACKPICK_BENCH_CAT(stackpick_ratio_, __LINE__)( \
       label, numerator, denominator)
+/// Declares a headline to print after the ratios: the worst (smallest) of the ratios
+/// whose label starts with @p prefix.
+#define STACKPICK_BENCH_HEADLINE(label, prefix)                                                          \
+  static ::stackpick::bench::HeadlineRegistrar STACKPICK_BENCH_CAT(stackpick_headline_, __LINE__)(label, \
+                                                                                                  prefix)
 /// The benchmark executable's main().
 #define STACKPICK_BENCH_MAIN() \
   int main(int argc, char** argv) { return ::stackpick::bench::run_main(argc, argv); }

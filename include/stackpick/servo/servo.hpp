@@ -20,14 +20,26 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 
+#include "stackpick/core/check.hpp"
 #include "stackpick/core/error.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/twist.hpp"
 #include "stackpick/geometry/types.hpp"
 #include "stackpick/kinematics/serial_chain.hpp"
 #include "stackpick/servo/dls.hpp"
+#include "stackpick/servo/extreme_eigen.hpp"
 
 namespace stackpick {
+
+template <int N, typename Scalar_>
+class Servo;
+
+namespace detail {
+/// @brief Test access: run @p servo's singularity measure and direction probe with the
+/// full eigenvalue solver (the reference the certified fast path is compared with).
+template <int N, typename Scalar>
+void use_reference_measure(Servo<N, Scalar>& servo, bool on) noexcept;
+}  // namespace detail
 
 /// @brief How the DLS damping λ is chosen each cycle.
 enum class DampingMode {
@@ -135,8 +147,8 @@ struct ServoParams {
   Scalar joint_margin = Scalar(0.1);
   JointMarginPolicy margin_policy = JointMarginPolicy::Halt;   ///< see JointMarginPolicy
   TwistReference twist_reference = TwistReference::ToolPoint;  ///< see TwistReference
-  /// Compute the exact σ_min and κ every cycle (one 6×6 eigenvalue solve) even far from
-  /// singularities, for logging. Off: far from singularities only bounds are reported.
+  /// Compute the exact σ_min and κ every cycle (the certified extremes of
+  /// extreme_eigen.hpp, to ~512 ε) even far from singularities, for logging. Off: far from singularities only bounds are reported.
   bool exact_measure = false;
 };
 STACKPICK_SCALAR_ALIASES(ServoParams);
@@ -171,8 +183,9 @@ struct ServoResult {
  *
  * Per step(): (1) reject non-finite input; (2) FK and Jacobian at q; (3) the TCP twist
  * in the base frame (TwistReference); (4) the unit-consistent measure σ_min, κ of W·J —
- * far from singularities certified by one extra 6×6 Cholesky, the exact eigenvalues
- * only near one; (5) damping λ (DampingMode); (6) DLS q̇ = (JᵀW²J + λ²I)⁻¹JᵀW²V;
+ * far from singularities certified by one extra 6×6 Cholesky, near one the extreme
+ * eigenvalues to ~512 ε, certified by Cholesky and Kato–Temple tests (extreme_eigen.hpp;
+ * the full eigenvalue solver only when those are inconclusive); (5) damping λ (DampingMode); (6) DLS q̇ = (JᵀW²J + λ²I)⁻¹JᵀW²V;
  * (7) singularity deceleration with hysteresis; (8) one uniform scale factor for the
  * joint speed limits, which keeps the Cartesian direction; (9) joint position margins.
  *
@@ -207,17 +220,13 @@ class Servo {
    */
   explicit Servo(const Chain& chain, const Params& params = Params()) : chain_(chain), params_(params) {
     const Params& p = params;
-    auto positive = [](Scalar x) { return std::isfinite(x) && x > Scalar(0); };
-    STACKPICK_CHECK(std::isfinite(p.lambda) && p.lambda >= Scalar(0), "params.lambda",
-                    "must be finite and >= 0");
+    check_non_negative(p.lambda, "params.lambda");
     STACKPICK_CHECK(p.damping != DampingMode::Fixed || p.lambda > Scalar(0), "params.lambda",
                     "must be > 0 with DampingMode::Fixed (lambda = 0 is the undamped inverse)");
-    STACKPICK_CHECK(positive(p.lambda_max), "params.lambda_max", "must be finite and > 0");
-    STACKPICK_CHECK(positive(p.sigma_epsilon), "params.sigma_epsilon", "must be finite and > 0");
-    STACKPICK_CHECK(positive(p.manipulability_threshold), "params.manipulability_threshold",
-                    "must be finite and > 0");
-    STACKPICK_CHECK(positive(p.characteristic_length), "params.characteristic_length",
-                    "must be finite and > 0");
+    check_positive(p.lambda_max, "params.lambda_max");
+    check_positive(p.sigma_epsilon, "params.sigma_epsilon");
+    check_positive(p.manipulability_threshold, "params.manipulability_threshold");
+    check_positive(p.characteristic_length, "params.characteristic_length");
     STACKPICK_CHECK(
         std::isfinite(p.lower_singularity_threshold) && p.lower_singularity_threshold >= Scalar(1),
         "params.lower_singularity_threshold", "must be finite and >= 1 (a condition number)");
@@ -230,12 +239,9 @@ class Servo {
                     "params.leaving_singularity_threshold_multiplier", "must be finite and > 1");
     STACKPICK_CHECK(!std::isnan(p.scale_recovery_rate) && p.scale_recovery_rate > Scalar(0),
                     "params.scale_recovery_rate", "must be > 0 (may be +inf)");
-    STACKPICK_CHECK(positive(p.direction_probe_step), "params.direction_probe_step",
-                    "must be finite and > 0");
-    STACKPICK_CHECK(std::isfinite(p.direction_deadband) && p.direction_deadband >= Scalar(0),
-                    "params.direction_deadband", "must be finite and >= 0");
-    STACKPICK_CHECK(std::isfinite(p.joint_margin) && p.joint_margin >= Scalar(0), "params.joint_margin",
-                    "must be finite and >= 0");
+    check_positive(p.direction_probe_step, "params.direction_probe_step");
+    check_non_negative(p.direction_deadband, "params.direction_deadband");
+    check_non_negative(p.joint_margin, "params.joint_margin");
     for (int i = 0; i < N; ++i)
       STACKPICK_CHECK(
           Scalar(2) * p.joint_margin < chain.limits().upper(i) - chain.limits().lower(i),
@@ -409,10 +415,13 @@ class Servo {
   // certified: λ_min(G) > t, with t chosen so that this means "no damping and no
   // deceleration needed". First certificate, free: 1/‖L⁻¹‖²_F from the factor of
   // G + λ₀²I already computed for the solve (loose by at most K×). Second, exact: one
-  // Cholesky of G − tI succeeds iff G − tI is positive definite (Sylvester). Only when
-  // both fail are the eigenvalues computed. Costs: docs/servo.md.
+  // Cholesky of G − tI succeeds iff G − tI is positive definite (Sylvester). When both
+  // fail, the extreme eigenvalues themselves: detail::ExtremeEigen (inverse steps with
+  // that same factor, repeated squaring, certified brackets), and the full eigenvalue
+  // solver only when its brackets are inconclusive. Costs: docs/servo.md.
   void measure(const Gram& G, const detail::FixedCholesky<Scalar, K>* factor, Scalar lambda0_sq,
-               Result& r) const noexcept {
+               Result& r) noexcept {
+    fast_valid_ = false;
     const Scalar u = std::min(G.trace(), G.cwiseAbs().rowwise().sum().maxCoeff());  // ≥ λ_max(G)
     Scalar t = Scalar(0);
     if (params_.damping == DampingMode::SigmaMin) t = params_.sigma_epsilon * params_.sigma_epsilon;
@@ -444,12 +453,19 @@ class Servo {
       }
     }
     Scalar smin, smax;
-    singular_extremes(G, smin, smax);
+    fast_valid_ = !reference_ && eig_.compute(G, u, false, factor, lambda0_sq);
+    if (fast_valid_) {
+      smin = std::sqrt(eig_.lambda_min());
+      smax = std::sqrt(eig_.lambda_max());
+    } else {
+      singular_extremes(G, smin, smax);
+    }
     r.sigma_min = smin;
     r.condition = smin > Scalar(0) ? smax / smin : std::numeric_limits<Scalar>::infinity();
     r.measure_exact = true;
   }
 
+  // The reference: all eigenvalues of G (tridiagonalisation and QL), the extremes kept.
   static void singular_extremes(const Gram& G, Scalar& smin, Scalar& smax) noexcept {
     Eigen::SelfAdjointEigenSolver<Gram> es;
     es.compute(G, Eigen::EigenvaluesOnly);
@@ -466,8 +482,17 @@ class Servo {
     if (!(n > Scalar(0))) return;
     const JointVector qp = q + (params_.direction_probe_step / n) * qdot;
     const Jacobian Jp = weight_jacobian(chain_.jacobian(qp), params_.characteristic_length);
+    const Gram Gp = gram(Jp);
     Scalar smin_p, smax_p;
-    singular_extremes(gram(Jp), smin_p, smax_p);
+    // Warm start from q's eigenvectors: the probe matrix is 1e-3 rad away.
+    detail::ExtremeEigen<Scalar, K> probe = eig_;
+    const Scalar up = std::min(Gp.trace(), Gp.cwiseAbs().rowwise().sum().maxCoeff());
+    if (!reference_ && probe.compute(Gp, up, fast_valid_)) {
+      smin_p = std::sqrt(probe.lambda_min());
+      smax_p = std::sqrt(probe.lambda_max());
+    } else {
+      singular_extremes(Gp, smin_p, smax_p);
+    }
     const Scalar inv_p = smax_p > Scalar(0) ? smin_p / smax_p : Scalar(0);
     const Scalar inv_0 = std::isfinite(r.condition) ? Scalar(1) / r.condition : Scalar(0);
     if (inv_p - inv_0 > params_.direction_deadband)
@@ -560,12 +585,25 @@ class Servo {
     return bits;
   }
 
+  template <int M, typename S>
+  friend void detail::use_reference_measure(Servo<M, S>& servo, bool on) noexcept;
+
   Chain chain_;
   Params params_;
+  detail::ExtremeEigen<Scalar, K> eig_;  // this step's certified extremes (warm start for the probe)
+  bool fast_valid_ = false;              // eig_ holds this step's values
+  bool reference_ = false;               // full eigenvalue solver instead (tests)
   Scalar scale_ = Scalar(1);
   bool approaching_ = true;
   JointVector last_q_ = JointVector::Zero();
 };
+
+namespace detail {
+template <int N, typename Scalar>
+void use_reference_measure(Servo<N, Scalar>& servo, bool on) noexcept {
+  servo.reference_ = on;
+}
+}  // namespace detail
 
 using Servo6d = Servo<6, double>;  ///< six-joint servo in double (the UR arms)
 using Servo6f = Servo<6, float>;   ///< six-joint servo in float

@@ -12,6 +12,7 @@ endif()
 # the graph in docs/architecture.md.
 set(_allow_core "")
 set(_allow_geometry "")
+set(_allow_io "")
 set(_allow_motion geometry)
 set(_allow_kinematics geometry)
 set(_allow_servo geometry kinematics)
@@ -22,8 +23,8 @@ set(_allow_collision geometry kinematics packing)
 set(_allow_pick geometry motion kinematics servo packing planning tracking collision)
 set(_allow_execution geometry motion kinematics servo packing planning tracking collision pick)
 set(_allow_line geometry motion kinematics packing tracking pick)
-set(_allow_vision geometry)
-set(_allow_sim geometry packing vision)
+set(_allow_vision geometry io)
+set(_allow_sim geometry packing vision io)
 # The umbrella headers (include/stackpick/*.hpp) may include anything; they are checked
 # for OpenCV below.
 
@@ -38,7 +39,7 @@ set(_thirdparty_collision "fcl/")
 set(_sim_vision_allowed "vision/camera_model.hpp" "vision/camera_file.hpp")
 
 # Headers allowed to open files (the file readers).
-set(_file_readers "vision/camera_file.hpp")
+set(_file_readers "io/document.hpp" "vision/camera_file.hpp")
 
 file(GLOB_RECURSE _headers RELATIVE "${ROOT}/include/stackpick" "${ROOT}/include/stackpick/*.hpp")
 set(_violations 0)

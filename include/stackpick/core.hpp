@@ -1,7 +1,9 @@
 /**
  * @file
  * @brief Umbrella header of stackpick::core (Eigen only): errors, geometry, motion,
- * kinematics, servo, planning, tracking, pick, packing and execution. Never includes OpenCV.
+ * kinematics, servo, planning, tracking, pick, packing, execution, line and the file
+ * reader (io). Never includes OpenCV. The collision module has its own umbrella,
+ * stackpick/collision.hpp.
  */
 #pragma once
 
@@ -19,6 +21,8 @@
 #include "stackpick/geometry/so3.hpp"
 #include "stackpick/geometry/twist.hpp"
 #include "stackpick/geometry/types.hpp"
+#include "stackpick/io/config_reader.hpp"
+#include "stackpick/io/document.hpp"
 #include "stackpick/kinematics/serial_chain.hpp"
 #include "stackpick/kinematics/ur.hpp"
 #include "stackpick/kinematics/ur_ik.hpp"
@@ -42,6 +46,7 @@
 #include "stackpick/pick/cycle.hpp"
 #include "stackpick/pick/intercept.hpp"
 #include "stackpick/pick/servo_phases.hpp"
+#include "stackpick/pick/synchronised_approach.hpp"
 #include "stackpick/pick/from_tracking.hpp"
 #include "stackpick/pick/types.hpp"
 #include "stackpick/pick/zigzag.hpp"

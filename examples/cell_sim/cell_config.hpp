@@ -83,7 +83,7 @@ struct Config {
   /// limits torques, not accelerations)
   double fast_joint_acceleration = 5.0;
   /// blend consecutive free-space moves (lift → to the box → into it; out of the box →
-  /// to P_start) instead of stopping at their waypoints (pick/transfer.hpp,
+  /// to P_start) instead of stopping at their waypoints (planning/blended_transfer.hpp,
   /// plan_blended_transfer)
   bool fast_blend = true;
   /// m, blend radius at the top of the lift: the held stack's bottom stays above the

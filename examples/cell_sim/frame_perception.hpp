@@ -14,7 +14,7 @@
 #include <stackpick/pick/from_tracking.hpp>
 #include <stackpick/tracking/conveyor_estimator.hpp>
 #include <stackpick/vision/camera_file.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
 
 namespace cellsim {
 

@@ -37,8 +37,8 @@
 #include <stackpick/io/config_reader.hpp>
 #include <stackpick/vision/camera_file.hpp>
 #include <stackpick/tracking/conveyor_estimator.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
-#include <stackpick/vision/notch_detector_sim.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
+#include <stackpick/vision/edges_notch_detector.hpp>
 
 #include "../support/atomic_output.hpp"
 #include "detect_params.hpp"

@@ -11,8 +11,8 @@
 
 #include <stackpick/io/config_reader.hpp>
 #include <stackpick/io/document.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
-#include <stackpick/vision/notch_detector_sim.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
+#include <stackpick/vision/edges_notch_detector.hpp>
 
 struct ExampleDetectParams {
   stackpick::HardwareNotchParams hw{};

@@ -18,11 +18,11 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #if defined(STACKPICK_FUZZ_EDGES)
-#include <stackpick/vision/notch_detector_sim.hpp>
+#include <stackpick/vision/edges_notch_detector.hpp>
 using Detector = stackpick::EdgeNotchDetectord;
 using Params = stackpick::EdgeNotchParams;
 #else
-#include <stackpick/vision/notch_detector_hw.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
 using Detector = stackpick::HardwareNotchDetectord;
 using Params = stackpick::HardwareNotchParams;
 #endif

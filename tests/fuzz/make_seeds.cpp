@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <stackpick/vision/notch_detector_hw.hpp>
-#include <stackpick/vision/notch_detector_sim.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
+#include <stackpick/vision/edges_notch_detector.hpp>
 
 #include "detect_fixture.hpp"
 

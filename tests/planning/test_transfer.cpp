@@ -1,4 +1,4 @@
-// Transfer moves (pick/transfer.hpp) on the UR10 of the reference cell against closed-form
+// Transfer moves (planning/transfer.hpp) on the UR10 of the reference cell against closed-form
 // truth: points on the commanded line, the via point's geometry, the shoulder column
 // where no IK exists (|p5_xy| < d4), the trapezoid's closed-form duration, and the joint
 // limits checked independently on every sample.

@@ -29,6 +29,10 @@
  * the active command, holds at the measured joints and reports stopped to the cycle;
  * after the stop clears the executor waits for a new command (docs/execution.md:
  * stop-then-move).
+ *
+ * One header above the usual size: the executor's command start (planning), its
+ * per-period step and its completion rules share the active command's state and are
+ * read together; the types and interfaces are in their own headers.
  */
 #pragma once
 

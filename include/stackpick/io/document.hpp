@@ -25,6 +25,9 @@
  *
  * Nothing under include/ reads files except the file readers (this header,
  * io/config_reader.hpp and vision/camera_file.hpp, which use it).
+ *
+ * One header above the usual size: the tokenizer, the YAML-subset and JSON grammars and
+ * the document tree share one set of limits and one error path, and are reviewed as one.
  */
 #pragma once
 

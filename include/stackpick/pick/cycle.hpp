@@ -24,6 +24,10 @@
  * descent), so an executor (execution/motion_executor.hpp) can blend them without
  * reconstructing the cycle's next goals. A robot stop (RobotState::stopped) puts the
  * cycle in Fault; resume() recovers from there.
+ *
+ * One header above the usual size: Algorithm 1 is one state machine; its states, their
+ * traits and the transition function are read side by side (the planners it calls live
+ * in intercept.hpp, servo_phases.hpp and zigzag.hpp).
  */
 #pragma once
 

@@ -9,6 +9,10 @@
  * twist's frame and the cycle time. step() is noexcept, allocation free and returns a
  * plain ServoResult with a ServoStatus; non-finite input is rejected, never passed on.
  * See docs/servo.md for the laws, the defaults and how this differs from moveit_servo.
+ *
+ * One header above the usual size: the step's stages (measure, damping, probe, scaling,
+ * limits) share the servo's hysteresis state and run in one noexcept call; the linear
+ * algebra is in dls.hpp and extreme_eigen.hpp.
  */
 #pragma once
 

@@ -29,6 +29,10 @@
  *
  * The renderer owns per-camera ray tables (built at construction, the configuration-time
  * cost); render() allocates its images and is deterministic for a given seed.
+ *
+ * One header above the usual size: the ray tables, the tile binning and the adaptive
+ * supersampling are one hot loop whose parts are tuned together; the scene and the
+ * sensor models are in scene.hpp and sensor.hpp.
  */
 #pragma once
 

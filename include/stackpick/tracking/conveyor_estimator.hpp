@@ -14,6 +14,9 @@
  *
  * Eigen and the standard library only.
  * Storage is allocated once in the constructor; update() never allocates or throws.
+ *
+ * One header a little above the usual size: the fit, its robust reweighting and the
+ * prediction share the windowed sample store; the types are in conveyor_types.hpp.
  */
 #pragma once
 

@@ -30,6 +30,9 @@
  *
  * The loader is a configuration-time boundary: every problem throws
  * stackpick::InvalidArgument whose argument is "<path>: <field>".
+ *
+ * One header above the usual size: reading and writing a camera file go together with
+ * the key table and the physical ranges they both check.
  */
 #pragma once
 

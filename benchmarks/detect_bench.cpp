@@ -7,8 +7,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
-#include <stackpick/vision/notch_detector_sim.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
+#include <stackpick/vision/edges_notch_detector.hpp>
 
 #include "bench_main.hpp"
 

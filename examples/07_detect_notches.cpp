@@ -11,7 +11,7 @@
 #include <cstdio>
 
 #include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
 
 int main() {
   using namespace stackpick;

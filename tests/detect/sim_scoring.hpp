@@ -10,7 +10,7 @@
 #include <vector>
 
 #include <stackpick/sim/renderer.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
 
 namespace stackpick::test {
 

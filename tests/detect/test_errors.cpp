@@ -5,8 +5,8 @@
 #include <vector>
 
 #include <stackpick/vision/camera_file.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
-#include <stackpick/vision/notch_detector_sim.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
+#include <stackpick/vision/edges_notch_detector.hpp>
 
 #include "catch.hpp"
 #include "synthetic.hpp"

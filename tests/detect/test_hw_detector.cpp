@@ -6,7 +6,7 @@
 #include <limits>
 
 #include <stackpick/vision/camera_file.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
 
 #include "catch.hpp"
 #include "synthetic.hpp"

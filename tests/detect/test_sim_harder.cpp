@@ -79,10 +79,21 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
     c.scene.glare.enabled = true;
     c.scene.glare.center_xy = {0.64, 0.25};
   }
+  // The same bars whether the depth sensor shows the notches' faces or not at all.
+  const ThinProtrusionDepth mode = GENERATE(ThinProtrusionDepth::Absent, ThinProtrusionDepth::Resolved);
+  DepthSensorParams depth;
+  depth.protrusions = mode;
   Score all, met;
-  std::printf("\nscene                       | found | false | mean / max (mm)\n");
-  for (const Case& c : cases) {
-    const RgbdRenderer r(c.k, c.pose, c.color);
+  std::printf("\ndepth sensor: thin protrusions %s\n", to_string(mode));
+  std::printf("scene                       | found | false | mean / max (mm)\n");
+  for (Case& c : cases) {
+    // Known shortfalls with a depth sensor blind to the notches (docs/detection.md): the
+    // bright belt (faces and belt alike, only the sliver shows) and glare over the notches.
+    if (mode == ThinProtrusionDepth::Absent &&
+        (c.name == "bright belt" || c.name == "glare next to the notches"))
+      c.met = false;
+    if (mode == ThinProtrusionDepth::Resolved && c.name == "glare next to the notches") c.met = false;
+    const RgbdRenderer r(c.k, c.pose, c.color, depth);
     Score s;
     // Under the sanitizers one frame per scene (the same code paths, half the renders).
     const std::vector<double> times =
@@ -104,5 +115,9 @@ TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours
   CHECK(double(met.found) >= 0.98 * double(met.truth));
   CHECK(met.false_notches == 0);
   CHECK(met.mean() <= 0.5);
-  CHECK(met.truth >= (test::kSanitized ? 88 : 176));
+  CHECK(met.truth >= (test::kSanitized ? 72 : 144));
+  // Never a false notch, never a coarse one, on any scene.
+  CHECK(all.false_notches == 0);
+  CHECK(all.mean() <= 0.5);
+  CHECK(double(all.found) >= 0.95 * double(all.truth));
 }

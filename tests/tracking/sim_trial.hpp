@@ -20,7 +20,7 @@
 #include <stackpick/sim/renderer.hpp>
 #include <stackpick/tracking/conveyor_estimator.hpp>
 #include <stackpick/tracking/consecutive_frame_velocity.hpp>
-#include <stackpick/vision/notch_detector_hw.hpp>
+#include <stackpick/vision/hardware_notch_detector.hpp>
 
 namespace stackpick::sim_trial {
 
@@ -46,6 +46,8 @@ struct Scenario {
   /// through both image borders, so notches enter and leave the view.
   int stacks = 8;
   double leading_shift = 0.0;
+  /// How the depth sensor sees the notches (the renderer's default: not at all).
+  ThinProtrusionDepth protrusions = DepthSensorParams{}.protrusions;
 };
 
 /// One detection with the ground-truth notch it belongs to.
@@ -84,7 +86,10 @@ inline std::vector<Frame> render_sequence(const Scenario& s, int frames) {
   scene.line.leading_y += s.leading_shift;
   // A seed-dependent notch phase: where the notches are in the image at t = 0.
   scene.line.leading_y += 0.155 * double((s.seed * 2654435761u) % 1000u) / 1000.0;
-  const RgbdRenderer renderer(intrinsics(s.distortion));
+  DepthSensorParams depth;
+  depth.protrusions = s.protrusions;
+  const RgbdRenderer renderer(intrinsics(s.distortion), CameraFile::default_world_T_camera(),
+                              ColorSensorParams{}, depth);
   HardwareNotchDetectord detector(renderer.color_camera(), renderer.world_T_camera(),
                                   renderer.depth_sensor().depth_scale);
   NotchDetectiond det;

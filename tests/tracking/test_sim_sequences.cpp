@@ -1,12 +1,13 @@
 // Conveyor tracking on rendered RGB-D sequences through the real detector, at
 // the five Table 6.2 speeds: the simulator renders the reference cell (30 fps, D455-like
-// depth noise and lens distortion), HardwareNotchDetector finds the notches in the images
+// depth noise and lens distortion; the notches absent from depth, as the thesis's D455
+// showed them, and one sequence with a sensor that resolves them), HardwareNotchDetector finds the notches in the images
 // alone, ConveyorEstimator and the thesis's consecutive-frame method (section 6.2.2) run on
 // the same tracks; truth is the simulator's (sim_trial.hpp, shared with
 // examples/11_tracking_on_sim.cpp, whose --all run gives the table in docs/tracking.md).
 //
 // Cost: rendering is ~97 % of it, so each speed gets one sequence of 1 s (speed within
-// 0.5 %, predictions 2 s ahead within 1 mm) and one speed, 0.017 m/s, 3 s (within 0.2 %).
+// 0.5 %, predictions 2 s ahead within 1 mm) and one speed, 0.017 m/s, 3 s (within 0.1 %).
 // That sequence (seed 2) is also the one where a notch's detections jump 1-5 mm while it
 // crosses the image centre, which made its prediction 3.3 mm off before predict() stopped
 // using an excluded track's last sample. Under AddressSanitizer (CI, -O1, rendering 5-10x
@@ -35,7 +36,7 @@ void check_checkpoint(double speed, const st::Checkpoint& c) {
              << " notches, z " << c.pred_z);
   REQUIRE(c.has_ours);
   REQUIRE(c.has_thesis);
-  CHECK(c.ours_rel <= (c.time < 2 ? 0.005 : 0.002));  // target: 0.5 % after 1 s, 0.2 % after 3 s
+  CHECK(c.ours_rel <= (c.time < 2 ? 0.005 : 0.001));  // target: 0.5 % after 1 s, 0.1 % after 3 s
   CHECK(c.moving);
   CHECK(c.predictions >= 6);  // the reference view holds all 8 notches of the line
   CHECK(c.pred_err <= 1e-3);  // target: 2 s ahead within 1 mm
@@ -46,8 +47,10 @@ void check_checkpoint(double speed, const st::Checkpoint& c) {
 }
 
 // One speed's sequence: 1 s, or 3 s for the long run; returns the 1-s checkpoint.
-st::Checkpoint run_speed(double speed, std::uint64_t seed, double last) {
+st::Checkpoint run_speed(double speed, std::uint64_t seed, double last,
+                         ThinProtrusionDepth depth = ThinProtrusionDepth::Absent) {
   st::Scenario s;
+  s.protrusions = depth;
   s.speed = speed;
   s.distortion = true;
   s.seed = seed;
@@ -64,11 +67,20 @@ st::Checkpoint run_speed(double speed, std::uint64_t seed, double last) {
 
 // Two cases, so that ctest can run them in parallel.
 TEST_CASE(
-    "rendered sequence at 0.017 m/s with the D455-like lens: speed within 0.5 % after 1 s and 0.2 % after "
+    "rendered sequence at 0.017 m/s with the D455-like lens: speed within 0.5 % after 1 s and 0.1 % after "
     "3 s, predictions 2 s ahead within 1 mm of the ground truth, better than the thesis's method",
     "[tracking][sim]") {
   const st::Checkpoint c = run_speed(0.017, 2, test::kSanitized ? 1.0 : 3.0);
-  CHECK(c.ours_rel < c.thesis_rel);  // 0.2 % against 3.2 %: the thesis's method averages the glitch in
+  CHECK(c.ours_rel < c.thesis_rel);
+}
+
+TEST_CASE("rendered sequence at 0.019 m/s with a depth sensor that resolves the notches: the same bars",
+          "[tracking][sim]") {
+  if (test::kSanitized) {
+    SUCCEED("skipped under the sanitizers (rendering cost); the 0.017 m/s case runs");
+    return;
+  }
+  run_speed(0.019, 5, 3.0, ThinProtrusionDepth::Resolved);
 }
 
 TEST_CASE(

@@ -7,7 +7,8 @@
  * Notch position (docs/cell-model.md "Camera", thesis section 4.1): the notch's top edge
  * at the stack-top height. Along the belt (y_W) it is the mid-plane of the notch
  * envelope, half its thickness inside its outer face; across the belt (x_W) the middle of
- * the part that sticks out, x_near − l_notch/2; height z_W = envelope height.
+ * the part that sticks out, x_near − l_notch/2; height z_W = its stack's top height (the
+ * nominal line or its per-stack variation, scene.hpp's stack_layout()).
  *
  * Seen from above, the side face of a notch that faces the camera shows as a trapezoid
  * whose two parallel sides are the face's top edge (at stack-top height) and bottom edge
@@ -160,15 +161,16 @@ inline FrameTruth ground_truth(const CellScene& scene, const CameraModeld& camer
   const auto& L = scene.line;
   const double e = L.envelope_thickness;
   const double y0 = leading_face_y(scene, t);
-  const double x_mid = L.center_x - 0.5 * L.envelope_width - 0.5 * L.l_notch;
   const Posed camera_T_world = world_T_camera.inverse();
   const Eigen::Vector3d c = world_T_camera.translation();
   const std::vector<SceneBox> boxes = scene_boxes(scene, t);
-  const int N = L.envelopes_per_stack;
+  const std::vector<StackLayout> lay = stack_layout(L, scene.variation);
   for (int s = 0; s < L.stacks; ++s) {
-    const int k = (s + 1) * N - 1;  // the notch envelope
+    const StackLayout& sl = lay[static_cast<std::size_t>(s)];
+    const int k = sl.first_envelope + sl.envelopes - 1;  // the notch envelope
     const double y_n = y0 - (k + 0.5) * e;
-    const Eigen::Vector3d p(x_mid, y_n, L.envelope_height);
+    const double x_mid = L.center_x + sl.cross_shift - 0.5 * L.envelope_width - 0.5 * sl.l_notch;
+    const Eigen::Vector3d p(x_mid, y_n, sl.height);
     const Eigen::Vector3d pc = camera_T_world * p;
     const auto px = camera.project(pc);
     if (!px || !camera.in_image(*px)) continue;
@@ -180,7 +182,7 @@ inline FrameTruth ground_truth(const CellScene& scene, const CameraModeld& camer
     n.pixel = *px;
     // The side face turned toward the camera centre (the −y face when the camera is upstream).
     const double y_face = c.y() < y_n ? y_n - 0.5 * e : y_n + 0.5 * e;
-    const auto top = camera.project(camera_T_world * Eigen::Vector3d(x_mid, y_face, L.envelope_height));
+    const auto top = camera.project(camera_T_world * Eigen::Vector3d(x_mid, y_face, sl.height));
     const auto bottom = camera.project(camera_T_world * Eigen::Vector3d(x_mid, y_face, 0.0));
     const double nan = std::numeric_limits<double>::quiet_NaN();
     n.face_top_pixel = top ? *top : Eigen::Vector2d(nan, nan);
@@ -188,12 +190,12 @@ inline FrameTruth ground_truth(const CellScene& scene, const CameraModeld& camer
     out.notches.push_back(n);
     StackTruth st;
     st.index = s;
-    st.envelopes = N;
-    st.thickness = N * e;
+    st.envelopes = sl.envelopes;
+    st.thickness = sl.envelopes * e;
     st.length = L.envelope_width;
-    st.height = L.envelope_height;
-    st.y_downstream = y0 - s * N * e;
-    st.y_upstream = y0 - (s + 1) * N * e;
+    st.height = sl.height;
+    st.y_downstream = y0 - sl.first_envelope * e;
+    st.y_upstream = y0 - (sl.first_envelope + sl.envelopes) * e;
     out.stacks.push_back(st);
   }
   return out;

@@ -22,10 +22,16 @@
  *    bilinearly interpolated for sub-samples), so projected points and rendered edges
  *    agree with CameraModel to ray-interpolation accuracy (exact without distortion).
  * 5. Depth is the ray's camera-frame z at the pixel centre (exact), then the depth sensor
- *    model; a separate depth camera casts its own rays from its own pose.
+ *    model; a separate depth camera casts its own rays from its own pose. Unless the
+ *    sensor resolves thin protrusions (DepthSensorParams::protrusions), the rays near a
+ *    notch are cast a second time against the scene with every notch moved back into
+ *    its stack, and sensor.hpp's protrusion_depth() decides what the sensor sees.
  *
  * The renderer owns per-camera ray tables (built at construction, the configuration-time
  * cost); render() allocates its images and is deterministic for a given seed.
+ *
+ * Over 500 lines: the ray tables, tile binning, edge marking and shading in detail:: are
+ * the renderer's own pieces and are used nowhere else.
  */
 #pragma once
 
@@ -66,8 +72,10 @@ struct RgbdFrame {
   cv::Mat color;         ///< CV_8UC3 BGR, colour camera grid
   cv::Mat depth;         ///< CV_16UC1, depth_scale units, depth-stream grid (= colour grid when aligned)
   cv::Mat radiance;      ///< CV_32FC3 linear noiseless radiance (white top face = 1), colour grid
-  cv::Mat
-      depth_ideal;  ///< CV_32FC1 exact camera-frame z at each pixel centre, m, depth-stream grid; 0 = nothing
+  /// CV_32FC1 camera-frame z at each pixel centre that the depth sensor's matching
+  /// reports before its noise, m, depth-stream grid; 0 = nothing: the exact geometry,
+  /// with thin protrusions as DepthSensorParams::protrusions says (absent by default).
+  cv::Mat depth_ideal;
   FrameTruth truth;       ///< exact ground truth (colour camera)
   ExposureInfo exposure;  ///< the exposure the colour frame was taken with
   int mixed_pixels = 0;   ///< pixels that were supersampled
@@ -467,7 +475,18 @@ class RgbdRenderer {
     std::vector<detail::CastBox> cboxes(boxes.size());
     for (std::size_t i = 0; i < boxes.size(); ++i)
       cboxes[i] = {boxes[i].min.cast<float>(), boxes[i].max.cast<float>()};
-    const std::vector<double> prefix = detail::envelope_brightness_prefix(scene.line);
+    // The scene as a sensor blind to thin protrusions sees it: every notch back in its stack.
+    const bool protrusion_blind = depth_sensor_.protrusions != ThinProtrusionDepth::Resolved;
+    std::vector<detail::CastBox> dboxes;
+    if (protrusion_blind) {
+      dboxes = cboxes;
+      for (std::size_t i = 0; i < boxes.size(); ++i)
+        if (boxes[i].notch) {
+          dboxes[i].lo.x() += static_cast<float>(boxes[i].protrusion);
+          dboxes[i].hi.x() += static_cast<float>(boxes[i].protrusion);
+        }
+    }
+    const std::vector<double> prefix = detail::envelope_brightness_prefix(scene.line, total_envelopes(scene));
 
     detail::ShadeContext ctx;
     ctx.boxes = &boxes;
@@ -483,6 +502,26 @@ class RgbdRenderer {
     const int W = cv_.model().width(), H = cv_.model().height();
     const double f = 0.5 * (cv_.model().intrinsics().fx + cv_.model().intrinsics().fy);
     const detail::TileBins bins = detail::bin_boxes(cv_, boxes);
+    std::vector<SceneBox> moved;  // the depth boxes as SceneBoxes, for binning
+    if (protrusion_blind) {
+      moved = boxes;
+      for (std::size_t i = 0; i < moved.size(); ++i) {
+        moved[i].min = dboxes[i].lo.cast<double>();
+        moved[i].max = dboxes[i].hi.cast<double>();
+      }
+    }
+    detail::TileBins dbins;
+    std::vector<std::uint8_t> notch_tile;  // tiles where the two scenes can differ
+    if (protrusion_blind) {
+      dbins = detail::bin_boxes(cv_, moved);
+      notch_tile.assign(static_cast<std::size_t>(bins.tiles_x * bins.tiles_y), 0);
+      for (std::size_t ti = 0; ti < notch_tile.size(); ++ti) {
+        for (int k = bins.start[ti]; k < bins.start[ti + 1]; ++k)
+          if (boxes[bins.items[static_cast<std::size_t>(k)]].notch) notch_tile[ti] = 1;
+        for (int k = dbins.start[ti]; k < dbins.start[ti + 1]; ++k)
+          if (boxes[dbins.items[static_cast<std::size_t>(k)]].notch) notch_tile[ti] = 1;
+      }
+    }
 
     // Pixels with mixed coverage: near any projected edge of a camera-facing face.
     out.mixed.create(H, W, CV_8U);
@@ -503,13 +542,8 @@ class RgbdRenderer {
     }
 
     out.radiance.create(H, W, CV_32FC3);
-    cv::Mat color_depth;
-    if (depth_view_)
-      color_depth.create(H, W, CV_32F);
-    else {
-      out.depth_ideal.create(H, W, CV_32F);
-      color_depth = out.depth_ideal;
-    }
+    cv::Mat color_depth(H, W, CV_32F), blind_depth;  // exact; and blind to thin protrusions
+    if (protrusion_blind && !depth_view_) blind_depth.create(H, W, CV_32F);
     const Eigen::Vector3f o = cv_.origin();
     const float inv_n = 1.0f / static_cast<float>(n);
     const Eigen::Vector3f belt = scene.belt.albedo.cast<float>();
@@ -523,6 +557,7 @@ class RgbdRenderer {
     for (int v = 0; v < H; ++v) {
       float* rad = out.radiance.ptr<float>(v);
       float* dep = color_depth.ptr<float>(v);
+      float* bdep = blind_depth.empty() ? nullptr : blind_depth.ptr<float>(v);
       const std::uint8_t* mix = mixed.ptr<std::uint8_t>(v);
       for (int u = 0; u < W; ++u) {
         const std::uint16_t* b0 = bins.begin(u, v);
@@ -534,6 +569,14 @@ class RgbdRenderer {
           const Eigen::Vector3f d(dc[0], dc[1], dc[2]);
           const detail::Hit h = detail::cast(o, d, cboxes.data(), b0, b1);
           if (h.box != -2) z = h.t;
+          if (bdep) {
+            bdep[u] = z;
+            if (notch_tile[static_cast<std::size_t>((v / detail::TileBins::kTile) * bins.tiles_x +
+                                                    u / detail::TileBins::kTile)]) {
+              const detail::Hit hb = detail::cast(o, d, dboxes.data(), dbins.begin(u, v), dbins.end(u, v));
+              bdep[u] = hb.box != -2 ? hb.t : 0.0f;
+            }
+          }
           if (mix[u] && n > 1) {
             ctx.footprint_per_depth = 1.0 / (f * n);
             int count = 0;
@@ -566,29 +609,62 @@ class RgbdRenderer {
         rad[3 * u + 1] = acc[1];
         rad[3 * u + 2] = acc[2];
         dep[u] = z;
+        if (bdep && !std::isfinite(dc[0])) bdep[u] = 0.0f;
       }
     }
-    detail::expose_color(out.radiance, color_sensor_, scene.lighting.illuminance_lux, seed, out.color,
-                         &out.exposure);
-
-    if (depth_view_) {
-      const detail::RayTable& dv = *depth_view_;
-      const detail::TileBins dbins = detail::bin_boxes(dv, boxes);
-      const int DW = dv.model().width(), DH = dv.model().height();
-      out.depth_ideal.create(DH, DW, CV_32F);
-      const Eigen::Vector3f od = dv.origin();
-      for (int v = 0; v < DH; ++v) {
-        float* dep = out.depth_ideal.ptr<float>(v);
-        for (int u = 0; u < DW; ++u) {
-          const float* dc = dv.center(u, v);
-          dep[u] = 0.0f;
-          if (!std::isfinite(dc[0])) continue;
-          const detail::Hit h = detail::cast(od, Eigen::Vector3f(dc[0], dc[1], dc[2]), cboxes.data(),
-                                             dbins.begin(u, v), dbins.end(u, v));
-          if (h.box != -2) dep[u] = h.t;
+    // The line's image velocity at the image centre on its top (for the motion blur).
+    double vel_u = 0, vel_v = 0;
+    if (color_sensor_.motion_blur) {
+      const auto c = cv_.model().pixel_to_ray(Eigen::Vector2d(0.5 * W, 0.5 * H));
+      const Eigen::Vector3d d = cv_.world_T_camera().linear() * (c ? *c : Eigen::Vector3d::UnitZ());
+      const Eigen::Vector3d o3 = cv_.world_T_camera().translation();
+      if (std::abs(d.z()) > 1e-9) {
+        const Eigen::Vector3d p = o3 + d * ((scene.line.envelope_height - o3.z()) / d.z());
+        const auto a = cv_.model().project(cv_.camera_T_world() * p);
+        const auto b =
+            cv_.model().project(cv_.camera_T_world() * (p + Eigen::Vector3d(0, scene.belt.speed * 1e-3, 0)));
+        if (a && b) {
+          vel_u = (b->x() - a->x()) * 1e3;
+          vel_v = (b->y() - a->y()) * 1e3;
         }
       }
     }
+    detail::expose_color(out.radiance, color_sensor_, scene.lighting.illuminance_lux, seed, out.color,
+                         &out.exposure, vel_u, vel_v);
+
+    if (depth_view_) {
+      const detail::RayTable& dv = *depth_view_;
+      const detail::TileBins dbins_exact = detail::bin_boxes(dv, boxes);
+      detail::TileBins dbins_blind;
+      if (protrusion_blind) dbins_blind = detail::bin_boxes(dv, moved);
+      const int DW = dv.model().width(), DH = dv.model().height();
+      color_depth.create(DH, DW, CV_32F);
+      if (protrusion_blind) blind_depth.create(DH, DW, CV_32F);
+      const Eigen::Vector3f od = dv.origin();
+      for (int v = 0; v < DH; ++v) {
+        float* dep = color_depth.ptr<float>(v);
+        float* bdep = protrusion_blind ? blind_depth.ptr<float>(v) : nullptr;
+        for (int u = 0; u < DW; ++u) {
+          const float* dc = dv.center(u, v);
+          dep[u] = 0.0f;
+          if (bdep) bdep[u] = 0.0f;
+          if (!std::isfinite(dc[0])) continue;
+          const Eigen::Vector3f d(dc[0], dc[1], dc[2]);
+          const detail::Hit h =
+              detail::cast(od, d, cboxes.data(), dbins_exact.begin(u, v), dbins_exact.end(u, v));
+          if (h.box != -2) dep[u] = h.t;
+          if (bdep) {
+            const detail::Hit hb =
+                detail::cast(od, d, dboxes.data(), dbins_blind.begin(u, v), dbins_blind.end(u, v));
+            if (hb.box != -2) bdep[u] = hb.t;
+          }
+        }
+      }
+    }
+    if (protrusion_blind)
+      detail::protrusion_depth(color_depth, blind_depth, depth_sensor_, out.depth_ideal);
+    else
+      color_depth.copyTo(out.depth_ideal);
     detail::sense_depth(out.depth_ideal, depth_sensor_, depth_camera().intrinsics().fx, seed, out.depth);
     out.truth = ground_truth(scene, cv_.model(), cv_.world_T_camera(), t);
   }

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -59,6 +60,32 @@ struct EnvelopeLineParams {
   /// sub-pixel envelopes do not alias.
   double envelope_variation = 0.03;
   std::uint64_t variation_seed = 7;  ///< seed of the per-envelope variation
+};
+
+/**
+ * @brief How the stacks of a real line differ from each other (all ranges empty = the
+ * nominal line of EnvelopeLineParams). Each stack draws its values uniformly from the
+ * ranges with `seed`; a range whose max is not above its min is the nominal value.
+ * The thesis's line was hand-loaded: stacks are not all N envelopes, not all aligned.
+ */
+struct LineVariation {
+  int envelopes_min = 0;    ///< fewest envelopes in a stack (incl. its notch); 0 = envelopes_per_stack
+  int envelopes_max = 0;    ///< most envelopes in a stack; 0 = envelopes_per_stack
+  double cross_shift = 0;   ///< each stack shifted across the belt by U(−a, a), m
+  double l_notch_min = 0;   ///< smallest notch protrusion, m (0 = line.l_notch)
+  double l_notch_max = 0;   ///< largest notch protrusion, m
+  double height_min = 0;    ///< lowest stack top, m (0 = line.envelope_height)
+  double height_max = 0;    ///< highest stack top, m
+  std::uint64_t seed = 11;  ///< seed of the per-stack draws
+};
+
+/// @brief One stack of the line as laid out (scene_boxes(), ground_truth()).
+struct StackLayout {
+  int first_envelope = 0;  ///< global index of its most downstream envelope
+  int envelopes = 0;       ///< envelopes in it, including the notch (the trailing part: no notch)
+  double cross_shift = 0;  ///< shift along +x_W of the whole stack, m
+  double l_notch = 0;      ///< its notch's protrusion toward −x_W, m
+  double height = 0;       ///< its stack-top height, m
 };
 
 /// @brief Holder rails on both sides of the line (fixed in W, not moving with the belt).
@@ -112,6 +139,9 @@ struct CellScene {
   BeltParams belt{};
   EnvelopeLineParams line{};
   HolderRailsParams rails{};
+  LineVariation variation{};
+  /// Boxes fixed in W or riding on the belt; one at 0.2–0.6 m above the belt over the
+  /// line is the gripper/arm hanging into the view (gripper_occluder()).
   std::vector<ClutterBox> clutter{};
   GlarePatch glare{};
   LightingParams lighting{};
@@ -133,6 +163,7 @@ struct SceneBox {
   SurfaceKind kind = SurfaceKind::Clutter;
   int stack = -1;          ///< stack index (envelope boxes), −1 otherwise
   bool notch = false;      ///< the box is a notch envelope
+  double protrusion = 0;   ///< notch boxes: how far it is shifted toward −x_W out of its stack, m
   int first_envelope = 0;  ///< global index of the downstream-most envelope in the box
   double y_leading = 0;    ///< y_W of the line's leading face at this time (envelope boxes)
 };
@@ -165,9 +196,12 @@ inline void validate_scene(const CellScene& s) {
   if (s.rails.enabled) {
     STACKPICK_CHECK(std::isfinite(s.rails.height) && s.rails.height > 0, "rails.height", "must be positive");
     STACKPICK_CHECK(std::isfinite(s.rails.width) && s.rails.width > 0, "rails.width", "must be positive");
-    STACKPICK_CHECK(std::isfinite(s.rails.near_gap) && s.rails.near_gap > L.l_notch, "rails.near_gap",
-                    "must exceed line.l_notch (the notches would cut into the rail)");
-    STACKPICK_CHECK(std::isfinite(s.rails.far_gap) && s.rails.far_gap >= 0, "rails.far_gap", "must be >= 0");
+    STACKPICK_CHECK(
+        std::isfinite(s.rails.near_gap) &&
+            s.rails.near_gap > std::max(L.l_notch, s.variation.l_notch_max) + s.variation.cross_shift,
+        "rails.near_gap", "must exceed line.l_notch (the notches would cut into the rail)");
+    STACKPICK_CHECK(std::isfinite(s.rails.far_gap) && s.rails.far_gap >= s.variation.cross_shift,
+                    "rails.far_gap", "must be >= 0 and >= variation.cross_shift");
     STACKPICK_CHECK(s.rails.y_max > s.rails.y_min, "rails.y_max", "must exceed rails.y_min");
   }
   for (const auto& c : s.clutter)
@@ -191,9 +225,68 @@ inline ReflectanceBGR stack_color(const EnvelopeLineParams& L, int s) {
   return L.stack_colors[static_cast<std::size_t>(s) % L.stack_colors.size()];
 }
 
-/// Total number of envelopes in the line.
+/**
+ * @brief The line's stacks as laid out: `stacks` entries plus one for the trailing
+ * (unfinished, notch-less) envelopes, most downstream first. Nominal values where
+ * @p V leaves a range empty; otherwise uniform draws from its ranges, seeded.
+ */
+inline std::vector<StackLayout> stack_layout(const EnvelopeLineParams& L, const LineVariation& V = {}) {
+  std::vector<StackLayout> out(static_cast<std::size_t>(L.stacks) + 1);
+  std::uint64_t state = V.seed * 0x9E3779B97F4A7C15ull + 0x2545F4914F6CDD1Dull;
+  auto uniform = [&state]() {  // splitmix64 → [0, 1)
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<double>((z ^ (z >> 31)) >> 11) * (1.0 / 9007199254740992.0);
+  };
+  auto draw = [&](double lo, double hi, double nominal) {
+    const double u = uniform();  // drawn in every case: one stack's draws do not depend on the ranges used
+    return hi > lo ? lo + (hi - lo) * u : nominal;
+  };
+  int first = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    StackLayout& st = out[i];
+    const bool trailing = i + 1 == out.size();
+    const int n_lo = V.envelopes_min > 0 ? V.envelopes_min : L.envelopes_per_stack;
+    const int n_hi = V.envelopes_max > 0 ? V.envelopes_max : L.envelopes_per_stack;
+    const double un = uniform();
+    st.envelopes = trailing
+                       ? L.trailing_envelopes
+                       : (n_hi > n_lo ? n_lo + std::min(n_hi - n_lo, static_cast<int>(un * (n_hi - n_lo + 1)))
+                                      : L.envelopes_per_stack);
+    st.first_envelope = first;
+    first += st.envelopes;
+    st.cross_shift = V.cross_shift > 0 ? (2.0 * uniform() - 1.0) * V.cross_shift : (uniform(), 0.0);
+    st.l_notch = draw(V.l_notch_min, V.l_notch_max, L.l_notch);
+    st.height = draw(V.height_min, V.height_max, L.envelope_height);
+  }
+  return out;
+}
+
+/// Total number of envelopes in the line (nominal stacks of envelopes_per_stack).
 inline int total_envelopes(const EnvelopeLineParams& L) noexcept {
   return L.stacks * L.envelopes_per_stack + L.trailing_envelopes;
+}
+
+/// Total number of envelopes in the scene's line, its variation included.
+inline int total_envelopes(const CellScene& s) {
+  const auto lay = stack_layout(s.line, s.variation);
+  return lay.back().first_envelope + lay.back().envelopes;
+}
+
+/**
+ * @brief A box standing for the gripper and arm hanging into the camera's view over the
+ * line (fixed in W): @p y0 … @p y1 along the belt, across the whole line and its near
+ * side, from @p z_bottom to 0.6 m. Notches it hides are not in the ground truth.
+ */
+inline ClutterBox gripper_occluder(const EnvelopeLineParams& L, double y0, double y1,
+                                   double z_bottom = 0.25) {
+  ClutterBox b;
+  b.min = Eigen::Vector3d(L.center_x - 0.5 * L.envelope_width - 0.06, y0, z_bottom);
+  b.max = Eigen::Vector3d(L.center_x + 0.5 * L.envelope_width * 0.4, y1, 0.6);
+  b.albedo = ReflectanceBGR(0.22, 0.23, 0.25);  // anodised aluminium and a dark pneumatic cylinder
+  b.on_belt = false;
+  return b;
 }
 
 /// y_W of the line's leading (downstream) face at time @p t, m.
@@ -213,27 +306,32 @@ inline std::vector<SceneBox> scene_boxes(const CellScene& s, double t) {
   const auto& L = s.line;
   const double e = L.envelope_thickness;
   const double y0 = leading_face_y(s, t);
-  const double x_near = L.center_x - 0.5 * L.envelope_width;
-  const double x_far = L.center_x + 0.5 * L.envelope_width;
+  const std::vector<StackLayout> lay = stack_layout(L, s.variation);
   auto envelope_box = [&](int k_first, int count, bool notch, int stack) {
+    const StackLayout& st = lay[static_cast<std::size_t>(stack)];
     SceneBox b;
-    const double shift = notch ? L.l_notch : 0.0;
+    const double shift = notch ? st.l_notch : 0.0;
+    const double x_near = L.center_x + st.cross_shift - 0.5 * L.envelope_width;
     b.min = Eigen::Vector3d(x_near - shift, y0 - (k_first + count) * e, 0.0);
-    b.max = Eigen::Vector3d(x_far - shift, y0 - k_first * e, L.envelope_height);
+    b.max = Eigen::Vector3d(x_near + L.envelope_width - shift, y0 - k_first * e, st.height);
     b.albedo = stack_color(L, stack);
     b.kind = SurfaceKind::Envelopes;
     b.stack = stack;
     b.notch = notch;
+    b.protrusion = shift;
     b.first_envelope = k_first;
     b.y_leading = y0;
     boxes.push_back(b);
   };
-  const int N = L.envelopes_per_stack;
   for (int st = 0; st < L.stacks; ++st) {
-    envelope_box(st * N, N - 1, false, st);
-    envelope_box((st + 1) * N - 1, 1, true, st);
+    const StackLayout& sl = lay[static_cast<std::size_t>(st)];
+    envelope_box(sl.first_envelope, sl.envelopes - 1, false, st);
+    envelope_box(sl.first_envelope + sl.envelopes - 1, 1, true, st);
   }
-  if (L.trailing_envelopes > 0) envelope_box(L.stacks * N, L.trailing_envelopes, false, L.stacks);
+  if (lay.back().envelopes > 0)
+    envelope_box(lay.back().first_envelope, lay.back().envelopes, false, L.stacks);
+  const double x_near = L.center_x - 0.5 * L.envelope_width;
+  const double x_far = L.center_x + 0.5 * L.envelope_width;
   if (s.rails.enabled) {
     const auto& R = s.rails;
     SceneBox near_rail, far_rail;
@@ -263,8 +361,7 @@ namespace detail {
 
 /// The per-envelope brightness factors g_k (mean 1) as a prefix sum C[k] = Σ_{j<k} g_j,
 /// so that the mean factor over any stretch of the line is one subtraction.
-inline std::vector<double> envelope_brightness_prefix(const EnvelopeLineParams& L) {
-  const int n = total_envelopes(L);
+inline std::vector<double> envelope_brightness_prefix(const EnvelopeLineParams& L, int n) {
   std::vector<double> c(static_cast<std::size_t>(n) + 1, 0.0);
   std::uint64_t state = L.variation_seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull;
   for (int k = 0; k < n; ++k) {

@@ -22,6 +22,14 @@
  * `resolve_window` pixels (separably: rows, then columns), so a sub-pixel notch envelope
  * vanishes while faces larger than the window survive; then Gaussian edge blur, holes (random, and at depth
  * discontinuities), noise, and quantisation to `depth_scale` units (0 = no data).
+ *
+ * Thin protrusions (the notch plates and their side faces, thesis 4.2: "Notches, being
+ * quite thin, pose a challenge for RGB-D cameras"; 4.3: the hardware depth "is not precise
+ * enough to get the notch depths") are modelled before all of that, by
+ * `DepthSensorParams::protrusions`: `Absent` (the default, what the thesis's D455
+ * showed: depth as if the protrusion were not there), `Smeared` (only faces wider than
+ * the matching window show, eroded, ringed by pixels with no data) or `Resolved` (the
+ * exact geometry). Colour always sees the true geometry.
  */
 #pragma once
 
@@ -58,12 +66,43 @@ struct ColorSensorParams {
   /// Gaussian σ of the lens's blur, px, applied to the radiance before exposure. 0 (the
   /// default) keeps the optics ideal; real M12/C-mount lenses are about 0.4–0.7 px.
   double optical_blur_px = 0.0;
+  /// Smear the radiance over the exposure time along the belt's image motion (the line
+  /// moves v·t_exp during one exposure: 0.19 mm at 0.019 m/s and 10 ms, 0.6 mm at 33 ms).
+  bool motion_blur = false;
   int edge_samples_per_axis = 4;  ///< supersampling grid in pixels with mixed coverage (n×n samples)
   bool supersample_all = false;   ///< supersample every pixel (the naive reference; slow)
 };
 
+/**
+ * @brief How the depth sensor sees thin protrusions (the notch plates, about 1 mm thick,
+ * sticking 10–20 mm out of the line, and their side faces). to_string(): `absent`,
+ * `smeared`, `resolved`.
+ */
+enum class ThinProtrusionDepth {
+  Absent,  ///< not in the depth image at all: depth as if the protrusion were not there (thesis 4.2/4.3, default)
+  Smeared,   ///< only faces wider than the matching window show, eroded, with invalid pixels around them
+  Resolved,  ///< the exact geometry (an idealised sensor)
+};
+
+/// `absent`, `smeared` or `resolved`.
+inline const char* to_string(ThinProtrusionDepth m) noexcept {
+  switch (m) {
+    case ThinProtrusionDepth::Absent: return "absent";
+    case ThinProtrusionDepth::Smeared: return "smeared";
+    case ThinProtrusionDepth::Resolved: return "resolved";
+  }
+  return "?";
+}
+
 /// @brief Depth sensor parameters (defaults: a D455-class active stereo camera).
 struct DepthSensorParams {
+  /// How thin protrusions (notches) show in depth; the default is what the thesis's
+  /// D455 gave at 1 m (section 4.2): not at all.
+  ThinProtrusionDepth protrusions = ThinProtrusionDepth::Absent;
+  int matching_window_px =
+      7;  ///< smeared: stereo matching window; a protrusion region narrower than this in either image direction vanishes
+  int smear_erode_px = 1;      ///< smeared: what survives is eroded by this many pixels
+  int smear_invalid_px = 2;    ///< smeared: pixels with no data around what survives
   double depth_scale = 0.001;  ///< metres per depth unit (docs/cell-model.md)
   double subpixel = 0.08;      ///< s: RMS disparity error, pixels
   double baseline = 0.095;     ///< B: stereo baseline, m (D455)
@@ -127,6 +166,16 @@ inline void validate_depth_sensor(const DepthSensorParams& p) {
                   "must exceed min_range >= 0");
   STACKPICK_CHECK(p.max_range / p.depth_scale < 65535.0, "depth.max_range",
                   "does not fit 16 bits at this depth_scale");
+  STACKPICK_CHECK(p.protrusions == ThinProtrusionDepth::Absent ||
+                      p.protrusions == ThinProtrusionDepth::Smeared ||
+                      p.protrusions == ThinProtrusionDepth::Resolved,
+                  "depth.protrusions", "must be Absent, Smeared or Resolved");
+  STACKPICK_CHECK(p.matching_window_px >= 1 && p.matching_window_px <= 31, "depth.matching_window_px",
+                  "must be in [1, 31]");
+  STACKPICK_CHECK(p.smear_erode_px >= 0 && p.smear_erode_px <= 10, "depth.smear_erode_px",
+                  "must be in [0, 10]");
+  STACKPICK_CHECK(p.smear_invalid_px >= 0 && p.smear_invalid_px <= 10, "depth.smear_invalid_px",
+                  "must be in [0, 10]");
 }
 
 /// @brief The RMS depth error of a stereo sensor at depth z: σ_z = z²·s/(f·B), m.
@@ -255,7 +304,8 @@ inline void separable_median(const cv::Mat& in, cv::Mat& out, int w) {
  * sensor model (see the file comment).
  */
 inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, double illuminance_lux,
-                         std::uint64_t seed, cv::Mat& out, ExposureInfo* info_out = nullptr) {
+                         std::uint64_t seed, cv::Mat& out, ExposureInfo* info_out = nullptr,
+                         double velocity_u_px_s = 0, double velocity_v_px_s = 0) {
   CV_Assert(sharp.type() == CV_32FC3);
   cv::Mat radiance = sharp;
   if (p.optical_blur_px > 0) {
@@ -268,6 +318,29 @@ inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, doubl
   const double mean_rad = (m[0] + m[1] + m[2]) / 3.0;
   const ExposureInfo info = choose_exposure(p, illuminance_lux, mean_rad);
   if (info_out) *info_out = info;
+  if (p.motion_blur) {
+    // The exposure centred on the frame's time: a segment of length |v|·t_exp through
+    // each pixel, as a kernel of 64 bilinear splats (sub-pixel lengths are kept).
+    const double du = velocity_u_px_s * info.exposure_time_s, dv = velocity_v_px_s * info.exposure_time_s;
+    if (std::hypot(du, dv) > 0.01) {
+      const int R = static_cast<int>(std::ceil(0.5 * std::max(std::abs(du), std::abs(dv)))) + 1;
+      cv::Mat k = cv::Mat::zeros(2 * R + 1, 2 * R + 1, CV_32F);
+      constexpr int kSplats = 64;
+      for (int i = 0; i < kSplats; ++i) {
+        const double f = (i + 0.5) / kSplats - 0.5;
+        const double x = R + f * du, y = R + f * dv;
+        const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+        const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
+        k.at<float>(y0, x0) += (1 - ax) * (1 - ay) / kSplats;
+        k.at<float>(y0, x0 + 1) += ax * (1 - ay) / kSplats;
+        k.at<float>(y0 + 1, x0) += (1 - ax) * ay / kSplats;
+        k.at<float>(y0 + 1, x0 + 1) += ax * ay / kSplats;
+      }
+      cv::Mat smeared;
+      cv::filter2D(radiance, smeared, CV_32F, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+      radiance = smeared;
+    }
+  }
   // 12-bit ADC code → 8-bit output through the gamma curve.
   std::array<std::uint8_t, 4097> lut;
   for (int i = 0; i < 4096; ++i)
@@ -304,6 +377,45 @@ inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, doubl
       }
     }
   }
+}
+
+/**
+ * @brief The depth the sensor's matching reports before its noise (see the file
+ * comment): @p with is the exact camera z of the true scene, @p without the same scene
+ * with every thin protrusion moved back into its line (CV_32FC1, metres, 0 = nothing).
+ * Writes @p out (may alias neither input).
+ */
+inline void protrusion_depth(const cv::Mat& with, const cv::Mat& without, const DepthSensorParams& p,
+                             cv::Mat& out) {
+  CV_Assert(with.type() == CV_32FC1 && without.type() == CV_32FC1 && with.size() == without.size());
+  if (p.protrusions == ThinProtrusionDepth::Resolved) {
+    with.copyTo(out);
+    return;
+  }
+  without.copyTo(out);
+  if (p.protrusions == ThinProtrusionDepth::Absent) return;
+  // Smeared: the protrusion's pixels (where the two depths differ) survive where a
+  // matching window fits inside them (a morphological opening), eroded; a ring around
+  // what survives has no data (the matcher's left-right check fails across the edge).
+  cv::Mat diff;
+  cv::absdiff(with, without, diff);
+  cv::Mat region = diff > 1e-4;
+  const int w = p.matching_window_px;
+  cv::Mat opened;
+  cv::morphologyEx(region, opened, cv::MORPH_OPEN, cv::Mat::ones(w, w, CV_8U));
+  cv::Mat keep = opened;
+  if (p.smear_erode_px > 0) {
+    const int k = 2 * p.smear_erode_px + 1;
+    cv::erode(opened, keep, cv::Mat::ones(k, k, CV_8U));
+  }
+  cv::Mat ring;
+  if (p.smear_invalid_px > 0 && cv::countNonZero(keep) > 0) {
+    const int k = 2 * (p.smear_invalid_px + p.smear_erode_px) + 1;
+    cv::dilate(keep, ring, cv::Mat::ones(k, k, CV_8U));
+    ring.setTo(0, keep);
+  }
+  with.copyTo(out, keep);
+  if (!ring.empty()) out.setTo(0.0f, ring);
 }
 
 /**

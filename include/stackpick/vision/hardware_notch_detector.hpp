@@ -41,6 +41,11 @@
  * points over the rows is evaluated at the middle of the protrusion. The point is then
  * intersected with the stack-top plane (height from depth, thesis 4.3 step 1) and moved
  * half an envelope thickness inward (docs/cell-model.md).
+ *
+ * Over 500 lines: the pipeline's stages (isolation, colour scan, candidates, sub-pixel
+ * fit, depth evidence) are still private members of one class sharing its scratch
+ * buffers; splitting them into detail stage headers with explicit scratch structs is
+ * planned (docs/detection.md).
  */
 #pragma once
 
@@ -95,6 +100,10 @@ struct HardwareNotchParams {
   /// with what lies beyond that depth edge (stereo matching windows: a D4xx's depth edges
   /// spread about 2 px); the face's along-belt position is taken from the pixels between.
   int depth_edge_px = 2;
+  /// The depth sensor's noise model (σ_z = z²·s/(f·B)): how far the pixels of a notch face
+  /// seen in depth may scatter along the belt before the face is not trusted. Default: a
+  /// D455-class sensor at the reference focal length (depth_uncertainty.hpp).
+  StereoNoiseModel<double> depth_noise{};
   /// Transfer curve of the colour stream, v = x^(1/γ): the sub-pixel fit linearises with
   /// it, since only linear intensity mixes in proportion to pixel coverage. 2.2 for
   /// sRGB-like streams (RealSense RGB), 1 for linear raw data.
@@ -128,6 +137,7 @@ inline void validate(const HardwareNotchParams& p) {
   STACKPICK_CHECK(std::isfinite(p.min_contrast) && p.min_contrast > 0, "params.min_contrast",
                   "must be positive");
   STACKPICK_CHECK(p.depth_edge_px >= 0 && p.depth_edge_px <= 16, "params.depth_edge_px", "must be 0..16");
+  validate_noise_model(p.depth_noise);
   STACKPICK_CHECK(std::isfinite(p.gamma) && p.gamma >= 0.5 && p.gamma <= 4, "params.gamma",
                   "must be in [0.5, 4]");
   STACKPICK_CHECK(std::isfinite(p.width_margin_px) && p.width_margin_px >= 0, "params.width_margin_px",
@@ -170,6 +180,10 @@ class HardwareNotchDetector {
     b_.setTo(0);
     f_.setTo(0);
     for (int i = 0; i < 256; ++i) lut_[std::size_t(i)] = float(255.0 * std::pow(i / 255.0, params.gamma));
+    noise_.subpixel = Scalar(params.depth_noise.subpixel);
+    noise_.baseline = Scalar(params.depth_noise.baseline);
+    noise_.focal_px = Scalar(params.depth_noise.focal_px);
+    noise_.pixel_sigma = Scalar(params.depth_noise.pixel_sigma);
     runs_.reserve(1024);
     cands_.reserve(256);
     dcands_.reserve(256);
@@ -487,25 +501,20 @@ class HardwareNotchDetector {
     // belt, a face as bright as the belt) give way to it, and colour only refines it.
     const float mid_level = float(Scalar(0.5) * (box.top_height + box.support_height));
     find_depth_candidates(box, nscan, mid_level);
+    // A depth candidate that localises replaces the colour runs over it; one that does not
+    // (a face the sensor eroded, smeared or holed) leaves them to colour.
     for (const Candidate& d : dcands_) {
+      Notch<Scalar> n;
+      if (!localise(color, depth, box, d, prot, belt_max, n)) continue;
       std::size_t keep = 0;
       for (std::size_t i = 0; i < cands_.size(); ++i)
         if (cands_[i].u1 < d.u0 - creach || cands_[i].u0 > d.u1 + creach) cands_[keep++] = cands_[i];
       cands_.resize(keep);
-    }
-    for (const Candidate& d : dcands_) {
-      if (cands_.size() == cands_.capacity()) return DetectionStatus::TooManyNotches;
-      cands_.push_back(d);
+      if (out.notches.size() >= std::min(out.notches.capacity(), std::size_t(core_.cell().max_notches)))
+        return DetectionStatus::TooManyNotches;
+      out.notches.push_back(n);
     }
     for (const Candidate& c : cands_) {
-      if (c.from_depth) {
-        Notch<Scalar> n;
-        if (!localise(color, depth, box, c, prot, belt_max, n)) continue;
-        if (out.notches.size() >= std::min(out.notches.capacity(), std::size_t(core_.cell().max_notches)))
-          return DetectionStatus::TooManyNotches;
-        out.notches.push_back(n);
-        continue;
-      }
       int hits = 0;
       for (int k = 0; k < nscan; ++k) hits += (c.rows >> k) & 1u;
       if (hits < p_.min_scan_hits) continue;
@@ -1175,7 +1184,7 @@ class HardwareNotchDetector {
 
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;
-  StereoNoiseModel<Scalar> noise_{};  // the depth sensor's noise (D455 class, depth_uncertainty.hpp)
+  StereoNoiseModel<Scalar> noise_{};  // params().depth_noise in Scalar
   cv::Mat g_, b_, f_;
   cv::Rect iso_{};
   std::vector<Run> runs_;

@@ -42,9 +42,7 @@ TEST_CASE("Table 6.1 lighting: 6 illuminance levels x 4 line positions, sub-0.3 
   }
   std::printf("all: %d/%d found, %d false, mean %.3f mm, max %.3f mm\n", all.found, all.truth,
               all.false_notches, all.mean(), all.max_abs);
-  // Resolved depth: one notch of 192 (101 lux, t = 6 s) is missed, a known shortfall of
-  // the depth-found candidates (docs/detection.md); colour alone finds all.
-  CHECK(all.found >= all.truth - (mode == ThinProtrusionDepth::Resolved ? 1 : 0));
+  CHECK(all.found == all.truth);
   CHECK(all.false_notches == 0);
   CHECK(all.mean() <= 0.3);
   CHECK(all.max_abs <= 1.0);

@@ -134,8 +134,8 @@ Vector3<Scalar> closest_triangle(Simplex<Scalar>& s, int i, int j, int k) noexce
   if (!(sum > Scalar(0))) {
     // Degenerate (collinear) triangle: the best of its edges.
     Simplex<Scalar> s1 = s, s2 = s, s3 = s;
-    const Vector3<Scalar> p1 = closest_segment(s1, i, j), p2 = closest_segment(s2, j, k),
-                          p3 = closest_segment(s3, i, k);
+    Vector3<Scalar> p1 = closest_segment(s1, i, j), p2 = closest_segment(s2, j, k),
+                    p3 = closest_segment(s3, i, k);
     const Scalar n1 = p1.squaredNorm(), n2 = p2.squaredNorm(), n3 = p3.squaredNorm();
     if (n1 <= n2 && n1 <= n3) {
       s = s1;

@@ -333,7 +333,7 @@ class DocumentParser {
            s_[p_] != ',' && s_[p_] != ']' && s_[p_] != '}' && s_[p_] != '[' && s_[p_] != '{')
       ++p_;
     if (p_ == n0) fail_here("an empty tag");
-    const std::string t(s_.substr(n0, p_ - n0));
+    std::string t(s_.substr(n0, p_ - n0));
     skip_inline_space();
     return t;
   }

@@ -365,15 +365,15 @@ inline void expose_color(const cv::Mat& sharp, const ColorSensorParams& p, doubl
         ne += std::sqrt(ne + read2) * rng.gaussian();
         ne = std::min(std::max(ne, 0.0f), full_well);
         // ne >= 0: adding 0.5 and truncating rounds half up, cheaper than lround per pixel.
-        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) +
-                                  0.5f)];  // NOLINT(bugprone-incorrect-roundings)
+        // NOLINTNEXTLINE(bugprone-incorrect-roundings)
+        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) + 0.5f)];
       }
     } else {
       for (int i = 0; i < n; ++i) {
         const float ne = std::min(std::max(in[i], 0.0f) * e_per_rad, full_well);
         // ne >= 0: adding 0.5 and truncating rounds half up, cheaper than lround per pixel.
-        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) +
-                                  0.5f)];  // NOLINT(bugprone-incorrect-roundings)
+        // NOLINTNEXTLINE(bugprone-incorrect-roundings)
+        o[i] = L[static_cast<int>(std::min(ne * code_per_e, 4095.0f) + 0.5f)];
       }
     }
   }

@@ -153,7 +153,8 @@ inline std::vector<double> read_matrix_node(const io::Node* node, const std::str
     for (std::size_t i = 0; i < node->keys.size(); ++i) {
       const std::string& k = node->keys[i];
       if (k != "rows" && k != "cols" && k != "data" && !(opencv && (k == "dt" || k == "type_id")))
-        io::fail(path, field + "." + k, &node->items[i], "unknown matrix key (rows, cols, dt, data)");
+        io::fail(path, std::string(field).append(".").append(k), &node->items[i],
+                 "unknown matrix key (rows, cols, dt, data)");
     }
     for (const char* key : {"rows", "cols"}) {
       const io::Node* d = node->find(key);
@@ -328,7 +329,7 @@ inline Posed read_pose(const io::Node& root, const std::string& key, const std::
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) M(r, c) = v[static_cast<std::size_t>(4 * r + c)];
   const std::string name = path + ": " + key;
-  const Posed T = pose_from_matrix(M, name.c_str());
+  Posed T = pose_from_matrix(M, name.c_str());
   if (!(T.translation().norm() <= max_translation))
     camera_file_error(path, key,
                       "translation is " + stackpick::detail::number_text(T.translation().norm()) +

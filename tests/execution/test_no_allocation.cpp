@@ -12,6 +12,11 @@
 #include "catch.hpp"
 #include "cell_loop.hpp"
 
+// Under AddressSanitizer the runtime owns operator new (allocations made before or beside
+// the replacement meet its free() as a mismatch), and counting allocations there says
+// nothing about the Release build: the test runs in the plain builds only.
+#if !defined(STACKPICK_TEST_SANITIZED)
+
 namespace {
 bool g_counting = false;
 long g_allocations = 0;
@@ -77,3 +82,5 @@ TEST_CASE("the executor allocates only when a command starts", "[execution][exec
   CHECK(steps > 5000);  // periods (12.6 s to the release at the joint limits, 33 s in the thesis timing)
   CHECK(allocating_steps == 0);
 }
+
+#endif  // !STACKPICK_TEST_SANITIZED

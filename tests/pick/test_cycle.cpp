@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <stackpick/pick/cycle.hpp>
@@ -348,6 +349,45 @@ TEST_CASE("invalid input is ignored, not thrown", "[pick][cycle][errors]") {
   out = fresh.step(nan_notch);
   CHECK(out.event == CycleEvent::InterceptRefused);
   CHECK(out.intercept == InterceptStatus::InvalidInput);
+}
+
+TEST_CASE("time going backwards and a stack thickness that is not a length are refused by name",
+          "[pick][cycle][errors]") {
+  Sim sim;
+  for (int i = 0; i < 5; ++i) sim.step();
+  CHECK(sim.cycle.step(sim.in).input_fault == CycleInputFault::None);  // accepted at sim.in.time
+  const CycleState before = sim.cycle.state();
+  CycleInputd back = sim.in;
+  back.time -= 0.5;
+  CycleOutputd out = sim.cycle.step(back);
+  CHECK(out.event == CycleEvent::InvalidInput);
+  CHECK(out.input_fault == CycleInputFault::TimeBackwards);
+  CHECK(out.state == before);
+  CHECK(std::string(to_string(out.input_fault)) == "time must not go backwards");
+  CycleInputd same = sim.in;  // the same time again is in order
+  CHECK(sim.cycle.step(same).input_fault == CycleInputFault::None);
+  CycleInputd nan_time = sim.in;
+  nan_time.time = std::numeric_limits<double>::quiet_NaN();
+  CHECK(sim.cycle.step(nan_time).input_fault == CycleInputFault::Time);
+
+  for (const double thickness :
+       {std::numeric_limits<double>::quiet_NaN(), 0.0, -0.1, std::numeric_limits<double>::infinity()}) {
+    CAPTURE(thickness);
+    PickCycled fresh;
+    CycleInputd in = sim.in;
+    fresh.step(in);
+    in.robot.completed_command = fresh.command().id;
+    fresh.step(in);
+    REQUIRE(fresh.state() == CycleState::WaitingForStack);
+    in.perception.stack_thickness = thickness;
+    out = fresh.step(in);
+    CHECK(out.event == CycleEvent::InvalidInput);  // not "stack too thick"
+    CHECK(out.input_fault == CycleInputFault::StackThickness);
+    CHECK(std::string(to_string(out.input_fault)) == "perception.stack_thickness must be finite and > 0");
+    CHECK(out.state == CycleState::WaitingForStack);
+    in.perception.stack_thickness = 0.155;  // a real stack is planned on the next input
+    CHECK(fresh.step(in).event == CycleEvent::Planned);
+  }
 }
 
 TEST_CASE("cycle parameters are checked by name", "[pick][cycle][errors]") {

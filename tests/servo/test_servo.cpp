@@ -256,6 +256,16 @@ TEST_CASE("bad input is rejected with a zero command and never passed on", "[ser
   // A finite twist so large that q̇ overflows is rejected too.
   expect_rejected(
       servo.step(q, Twistd(Eigen::Vector3d(1e308, -1e308, 1e308), Eigen::Vector3d(1e308, 1e308, 0)), 0.002));
+  // A measured angle outside the position limits (100 rad; just past a limit) cannot be
+  // the arm's: rejected, whichever way the twist would move it.
+  Vec6 out_q = q;
+  out_q(0) = 100.0;
+  expect_rejected(servo.step(out_q, V, 0.002));
+  out_q(0) = chain.limits().upper(0) + 1e-9;
+  expect_rejected(servo.step(out_q, V, 0.002));
+  out_q = q;
+  out_q(5) = chain.limits().lower(5) - 1e-9;
+  expect_rejected(servo.step(out_q, -V, 0.002));
   // Before any accepted step, the held position is zero.
   Servo6d fresh(chain);
   CHECK(fresh.step(bad_q, V, 0.002).next_position.isZero(0.0));

@@ -36,6 +36,7 @@
 #include <cstddef>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 
 #include "stackpick/core/scalar.hpp"
@@ -177,7 +178,7 @@ enum class GripperAction { None, Open, Close };
 /// What happened during one step().
 enum class CycleEvent {
   None,              ///< nothing new
-  InvalidInput,      ///< non-finite time or robot pose: the input was ignored
+  InvalidInput,      ///< a bad input was ignored; CycleOutput::input_fault says which
   NoStack,           ///< waiting: no notch, conveyor estimate or stack thickness yet
   StackTooThick,     ///< waiting: the stack does not fit in the room left (Algorithm 1)
   InterceptRefused,  ///< waiting: the intercept was refused (see CycleOutput::intercept)
@@ -207,6 +208,28 @@ inline const char* to_string(CycleEvent e) noexcept {
     case CycleEvent::RetriesExhausted: return "retries exhausted";
     case CycleEvent::RobotStopped: return "robot stopped";
     case CycleEvent::Resumed: return "resumed";
+  }
+  return "unknown";
+}
+
+/// Which part of a CycleInput was refused (CycleEvent::InvalidInput); the input is ignored
+/// and the state is unchanged.
+enum class CycleInputFault {
+  None,            ///< the input was used
+  Time,            ///< time not finite
+  TimeBackwards,   ///< time earlier than the previous step's: inputs are taken in time order
+  RobotPose,       ///< the robot's tool pose not finite
+  StackThickness,  ///< the perceived stack thickness not finite and > 0
+};
+
+/// The message for a refused input, naming the field.
+inline const char* to_string(CycleInputFault f) noexcept {
+  switch (f) {
+    case CycleInputFault::None: return "none";
+    case CycleInputFault::Time: return "time must be finite";
+    case CycleInputFault::TimeBackwards: return "time must not go backwards";
+    case CycleInputFault::RobotPose: return "robot.tool must be finite";
+    case CycleInputFault::StackThickness: return "perception.stack_thickness must be finite and > 0";
   }
   return "unknown";
 }
@@ -300,10 +323,11 @@ struct CycleInput {
 template <typename Scalar_>
 struct CycleOutput {
   using Scalar = Scalar_;
-  CycleCommand<Scalar> command;                     ///< the active command (new when its id changed)
-  CycleState state = CycleState::Idle;              ///< state after this step
-  CycleEvent event = CycleEvent::None;              ///< what happened in this step
-  InterceptStatus intercept = InterceptStatus::Ok;  ///< the last intercept planning result
+  CycleCommand<Scalar> command;                         ///< the active command (new when its id changed)
+  CycleState state = CycleState::Idle;                  ///< state after this step
+  CycleEvent event = CycleEvent::None;                  ///< what happened in this step
+  CycleInputFault input_fault = CycleInputFault::None;  ///< with CycleEvent::InvalidInput: what was refused
+  InterceptStatus intercept = InterceptStatus::Ok;      ///< the last intercept planning result
   MotionChain<Scalar> chain;  ///< the moves planned ahead (the command is chain.moves[command.chain_index])
 };
 
@@ -391,16 +415,27 @@ class PickCycle {
 
   /**
    * @brief Advances the machine by one input. Never throws, never allocates.
-   * @param[in] in time, perception and robot state
+   *
+   * An input with a non-finite time, a time earlier than the last accepted one or a
+   * non-finite tool pose is ignored, and so is a stack thickness that is not finite and
+   * > 0 when a stack is about to be planned (the cycle keeps waiting): both give
+   * CycleEvent::InvalidInput with CycleOutput::input_fault naming the field.
+   * @param[in] in time (s, non-decreasing), perception and robot state
    * @return the active command, the state, and what happened
    */
   CycleOutput<Scalar> step(const CycleInput<Scalar>& in) noexcept {
     CycleOutput<Scalar> out;
     out.event = CycleEvent::None;
-    if (!std::isfinite(in.time) || !detail::all_finite(in.robot.tool.matrix())) {
+    const CycleInputFault fault = !std::isfinite(in.time) ? CycleInputFault::Time
+                                  : in.time < last_time_  ? CycleInputFault::TimeBackwards
+                                  : !detail::all_finite(in.robot.tool.matrix()) ? CycleInputFault::RobotPose
+                                                                                : CycleInputFault::None;
+    if (fault != CycleInputFault::None) {
       out.event = CycleEvent::InvalidInput;
+      out.input_fault = fault;
       return finish(out);
     }
+    last_time_ = in.time;
     if (in.robot.stopped && state_ != CycleState::Finished && !(state_ == CycleState::Fault && stopped_)) {
       // a stop overrides everything: remember where, wait in Fault for resume()
       stopped_from_ = state_ == CycleState::Fault ? stopped_from_ : state_;
@@ -446,7 +481,10 @@ class PickCycle {
           }
         }
         break;
-      case CycleState::WaitingForStack: out.event = try_plan(in); break;
+      case CycleState::WaitingForStack:
+        out.event = try_plan(in);
+        if (out.event == CycleEvent::InvalidInput) out.input_fault = CycleInputFault::StackThickness;
+        break;
       case CycleState::MovingToHover:
         if (done && in.robot.blending) {
           // the executor blended the hover move into the descent: it is already on its way down
@@ -710,6 +748,9 @@ class PickCycle {
     }
     const PerceptionInput<Scalar>& per = in.perception;
     if (!per.notch || !per.conveyor || !per.stack_thickness) return CycleEvent::NoStack;
+    // A thickness that is not a length is a perception fault, not a stack too thick.
+    if (!(std::isfinite(*per.stack_thickness) && *per.stack_thickness > Scalar(0)))
+      return CycleEvent::InvalidInput;
     if (!fill_.fits(*per.stack_thickness)) return CycleEvent::StackTooThick;
     plan_ = plan_intercept(*per.notch, *per.conveyor, in.time, in.robot.tool, p_.intercept, p_.envelope);
     last_status_ = plan_.status;
@@ -753,6 +794,7 @@ class PickCycle {
   PlacePoses<Scalar> place_;
   Pose<Scalar> retract_frame_ = Pose<Scalar>::Identity();
   Scalar stack_thickness_ = Scalar(0);
+  Scalar last_time_ = -std::numeric_limits<Scalar>::infinity();  // s, the last accepted input's time
   int leg_ = 0;
   int failures_ = 0;
   int consecutive_failures_ = 0;

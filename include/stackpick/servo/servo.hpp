@@ -85,7 +85,7 @@ enum class ServoStatus {
   DeceleratingForSingularity,  ///< scaled down (0 < scale < 1) near a singularity
   HaltedAtSingularity,         ///< zero command: approaching past the hard-stop condition number
   HaltedAtJointLimit,          ///< zero command: a joint would move toward its limit inside the margin
-  RejectedInput,               ///< NaN/Inf in q, twist or pose, or dt ≤ 0: zero command
+  RejectedInput,  ///< NaN/Inf in q, twist or pose, dt ≤ 0, or q outside the position limits: zero command
 };
 
 /// @brief A short name for a status ("ok", "decelerating_for_singularity", ...).
@@ -256,7 +256,7 @@ class Servo {
 
   /**
    * @brief One servo cycle.
-   * @param[in] q        measured joint angles (rad)
+   * @param[in] q        measured joint angles (rad), inside the chain's position limits
    * @param[in] twist_X  commanded twist (m/s, rad/s) in frame X; meaning per
    *                     ServoParams::twist_reference
    * @param[in] base_T_X pose of frame X in the base frame (rigid; only finiteness is
@@ -270,7 +270,7 @@ class Servo {
     Result r;  // the only result object: returned by name on every path (no copy)
     if (!(dt > Scalar(0)) || !std::isfinite(dt) || !detail::all_finite(q) ||
         !detail::all_finite(twist_X.coeffs()) || !detail::all_finite(base_T_X.linear()) ||
-        !detail::all_finite(base_T_X.translation())) {
+        !detail::all_finite(base_T_X.translation()) || !within_limits(q)) {
       reject(r);
       return r;
     }
@@ -561,6 +561,15 @@ class Servo {
       qdot.setZero();
       return false;
     }
+    return true;
+  }
+
+  // A measured angle outside the position limits is a fault of the measurement or of the
+  // model (a wrapped encoder, the wrong limits), not a place the margin logic can steer
+  // back from: the arm cannot be there.
+  bool within_limits(const JointVector& q) const noexcept {
+    for (int i = 0; i < N; ++i)
+      if (q(i) < chain_.limits().lower(i) || q(i) > chain_.limits().upper(i)) return false;
     return true;
   }
 

@@ -12,3 +12,4 @@
 #include "stackpick/collision/grip_check.hpp"
 #include "stackpick/collision/shapes.hpp"
 #include "stackpick/collision/ur_model.hpp"
+#include "stackpick/planning/checker_obstacle_check.hpp"

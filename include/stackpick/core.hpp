@@ -38,6 +38,7 @@
 #include "stackpick/motion/trapezoidal_profile.hpp"
 #include "stackpick/planning/blended_transfer.hpp"
 #include "stackpick/planning/joint_sampling.hpp"
+#include "stackpick/planning/obstacle_check.hpp"
 #include "stackpick/planning/transfer.hpp"
 #include "stackpick/planning/transfer_types.hpp"
 #include "stackpick/packing/envelope.hpp"

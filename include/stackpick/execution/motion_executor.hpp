@@ -39,7 +39,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "stackpick/core/check.hpp"
@@ -61,7 +63,10 @@ struct ExecutorParams {
   /// Trajectories are sampled and the servo is stepped at this period.
   Scalar control_period = Scalar(0.002);
   /// Transfer planning (planning/transfer_types.hpp); its sample_period is replaced by
-  /// control_period, joint_space_first and allow_joint_fallback come from each move.
+  /// control_period, its start_time by each command's start, joint_space_first and
+  /// allow_joint_fallback come from each move. Its obstacle_check (default none) makes
+  /// every planned move collision-checked and repaired (rule 5 of planning/transfer.hpp);
+  /// the check must outlive the executor.
   TransferParams<Scalar> transfer;
   /// Timing of every move without an exact deadline: Duration (the cycle's distance /
   /// speed, the thesis's timing) or JointLimits (as fast as the joint limits allow).
@@ -106,6 +111,7 @@ enum class ExecutionFailure {
   InvalidInput,  ///< a non-finite goal or command, or a planner refusal
   ServoHalted,   ///< Servo::step halted (singularity, joint limit) or rejected its input
   RobotStopped,  ///< the robot stopped (protective or emergency stop) during the command
+  Collision,  ///< the move's path meets an obstacle and no repair clears it (TransferParams::obstacle_check)
 };
 
 /// A short name for logs.
@@ -117,6 +123,7 @@ inline const char* to_string(ExecutionFailure f) noexcept {
     case ExecutionFailure::InvalidInput: return "invalid input";
     case ExecutionFailure::ServoHalted: return "servo halted";
     case ExecutionFailure::RobotStopped: return "robot stopped";
+    case ExecutionFailure::Collision: return "collision";
   }
   return "unknown";
 }
@@ -143,6 +150,13 @@ struct ExecutionStats {
   Scalar max_blend_distance = Scalar(0);      ///< m, farthest a blended sample's tool came from its waypoint
   Scalar max_speed_ratio = Scalar(0);         ///< largest planned |q̇_i| / limit_i (moves and servo)
   Scalar max_acceleration_ratio = Scalar(0);  ///< largest planned |q̈_i| / joint_acceleration of the moves
+  int collision_repairs = 0;   ///< moves whose first path collided and was repaired (obstacle_check)
+  int collision_refusals = 0;  ///< moves refused because every candidate path collided
+  /// m, smallest checked clearance over the executed moves (the checks' minima; infinity
+  /// without an obstacle_check)
+  Scalar min_clearance = std::numeric_limits<Scalar>::infinity();
+  /// "body / obstacle" at min_clearance
+  std::string min_clearance_pair;
 };
 
 /// What step() returns.
@@ -246,6 +260,15 @@ class MotionExecutor {
   }
 
   const ExecutionStats<Scalar>& stats() const noexcept { return stats_; }  ///< counts over the moves so far
+
+  /**
+   * @brief Collision-checks the moves planned from now on (ExecutorParams::transfer.obstacle_check).
+   * @param[in] check the check (not owned, must outlive its use); nullptr: none
+   */
+  void set_obstacle_check(const TransferObstacleCheck<Scalar>* check) noexcept {
+    p_.transfer.obstacle_check = check;
+    tp_.obstacle_check = check;
+  }
   /// The plans of the legs of the trajectory being executed (one for a single move).
   const std::vector<TransferPlan<Scalar>>& leg_plans() const noexcept { return legs_; }
   /// The leg of leg_plans() the active command is (0 for a single move).
@@ -306,6 +329,7 @@ class MotionExecutor {
     switch (s) {
       case TransferStatus::Unreachable: return ExecutionFailure::Unreachable;
       case TransferStatus::NotALine: return ExecutionFailure::NotALine;
+      case TransferStatus::Collision: return ExecutionFailure::Collision;
       default: return ExecutionFailure::InvalidInput;
     }
   }
@@ -316,9 +340,19 @@ class MotionExecutor {
     if (plan.kind == TransferKind::JointSpace && plan.reason != TransferReason::Preferred)
       ++stats_.joint_space_fallbacks;
     if (plan.kind == TransferKind::ViaPoint) ++stats_.via_point_moves;
+    if (plan.repair != TransferRepair::None) ++stats_.collision_repairs;
     if (!ratios) return;
+    clearance(plan.clearance);
     stats_.max_speed_ratio = std::max(stats_.max_speed_ratio, plan.max_speed_ratio);
     stats_.max_acceleration_ratio = std::max(stats_.max_acceleration_ratio, plan.max_acceleration_ratio);
+  }
+
+  /// Takes a checked clearance into the stats.
+  void clearance(const TransferClearance<Scalar>& c) {
+    if (c.checked && c.min_clearance < stats_.min_clearance) {
+      stats_.min_clearance = c.min_clearance;
+      stats_.min_clearance_pair = c.closest_pair;
+    }
   }
 
   /// Starts @p cmd at @p t from the measured joints @p qm (planning: may allocate).
@@ -393,19 +427,28 @@ class MotionExecutor {
           steps_.push_back(make_step(m.kind, m.goal, d, m.exact, m.blend_radius));
         }
         steps_.back().blend_radius = Scalar(0);
-        const BlendedTransferPlan<Scalar> plan = plan_blended_transfer(ik_, qm, steps_, tp_);
+        TransferParams<Scalar> tb = tp_;
+        tb.start_time = t;
+        BlendedTransferPlan<Scalar> plan = plan_blended_transfer(ik_, qm, steps_, tb);
         const MotionIntent<Scalar>& last = chain.moves[static_cast<std::size_t>(chain.count - 1)];
         Scalar t0 = t;
         bool ok = plan.ok();
         if (ok && last.exact && last.deadline >= Scalar(0)) {
           t0 = last.deadline - plan.duration;  // end exactly at the deadline: hold until then
           ok = t0 - t >= Scalar(-1e-9);
+          // the hold shifts the motion in time against the moving obstacles: check it there
+          if (ok && tp_.obstacle_check != nullptr && t0 > t) {
+            plan.clearance = tp_.obstacle_check->check(qm, plan.q, plan.time, t0);
+            ok = plan.clearance.clear;
+          }
         }
+        // not ok (a step's plan, the deadline or a collision): the first move alone below
         if (ok) {
           time_ = plan.time;
           q_ = plan.q;
           legs_ = plan.steps;
           for (const auto& s : legs_) count(s, false);
+          clearance(plan.clearance);
           ++stats_.blended_sequences;
           for (Scalar o : plan.overlap) stats_.blended_waypoints += o > 0 ? 1 : 0;
           stats_.blend_saved += plan.stopped_duration - plan.duration;
@@ -434,8 +477,10 @@ class MotionExecutor {
       TransferParams<Scalar> tp = tp_;
       tp.joint_space_first = s.joint_space_first;
       tp.allow_joint_fallback = s.allow_joint_fallback;
+      tp.start_time = t;
       TransferPlan<Scalar> plan = plan_transfer(ik_, qm, s.goal, s.duration, s.timing, tp);
       if (!plan.ok()) {
+        if (plan.status == TransferStatus::Collision) ++stats_.collision_refusals;
         fail(failure_of(plan.status), qm);
         legs_.clear();
         legs_.push_back(std::move(plan));

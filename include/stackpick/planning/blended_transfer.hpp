@@ -64,6 +64,12 @@ struct BlendedTransferPlan {
       Scalar(0);  ///< largest |q̈_i| / joint_acceleration, from rest to rest (≤ 1 + rounding)
   Scalar max_blend_distance =
       Scalar(0);  ///< m, farthest a blended sample's tool came from its waypoint (≤ its blend_radius)
+  /// the collision check of the whole sequence as returned (TransferParams::obstacle_check;
+  /// checked false without one); for status Collision, the failing path's
+  TransferClearance<Scalar> clearance;
+  /// the blended sequence met an obstacle inside a blend window, so every step stops at
+  /// its waypoint instead (each step checked alone)
+  bool blends_dropped = false;
 
   bool ok() const noexcept { return status == TransferStatus::Ok; }  ///< a plan exists
 };
@@ -89,6 +95,12 @@ STACKPICK_DOUBLE_ALIAS(BlendedTransferPlan);
  *                    allow_joint_fallback come from each step)
  * @return the plan; status the failing step's (Unreachable, NotALine, InvalidInput) with
  *   failed_step set, or InvalidInput for no steps or a negative or non-finite blend radius.
+ *   With TransferParams::obstacle_check each step is checked and repaired by
+ *   plan_transfer() (its start_time advanced by the steps before it, stopped), and the
+ *   blended sequence is checked again as a whole (blending changes the path inside the
+ *   windows and the timing): a colliding blend is dropped (blends_dropped, every step
+ *   stops), and a stopped sequence that still collides is status Collision with
+ *   failed_step the step of the first contact.
  * @throws InvalidArgument naming the invalid field of @p p.
  */
 template <typename Scalar>
@@ -106,10 +118,12 @@ BlendedTransferPlan<Scalar> plan_blended_transfer(const UrInverseKinematics<Scal
   moves.reserve(steps.size());
   std::vector<Vector3<Scalar>> waypoint;
   J q = q_start;
+  Scalar elapsed = Scalar(0);  // s, the stopped sequence's time at the start of step k
   for (std::size_t k = 0; k < steps.size(); ++k) {
     TransferParams<Scalar> tp = p;
     tp.joint_space_first = steps[k].joint_space_first;
     tp.allow_joint_fallback = steps[k].allow_joint_fallback;
+    tp.start_time = p.start_time + elapsed;
     TransferPlan<Scalar> plan = plan_transfer(ik, q, steps[k].goal, steps[k].duration, steps[k].timing, tp);
     if (!plan.ok()) {
       out.status = plan.status;
@@ -125,6 +139,7 @@ BlendedTransferPlan<Scalar> plan_blended_transfer(const UrInverseKinematics<Scal
       m.time.assign(1, p.sample_period);
       m.q.assign(1, plan.q.back());
     }
+    elapsed += m.time.back();
     moves.push_back(std::move(m));
     waypoint.push_back(ik.chain().forward(plan.q.back()).translation());
     q = plan.q.back();
@@ -161,9 +176,32 @@ BlendedTransferPlan<Scalar> plan_blended_transfer(const UrInverseKinematics<Scal
   BlendParams<Scalar> bp;
   bp.sample_period = p.sample_period;
   bp.joint_acceleration = p.joint_acceleration;
-  const BlendedMove<Scalar, 6> b =
-      blend_moves(moves, max_overlap, ik.chain().limits().max_velocity, bp, inside);
+  BlendedMove<Scalar, 6> b = blend_moves(moves, max_overlap, ik.chain().limits().max_velocity, bp, inside);
   if (!b.ok()) return out;  // cannot happen for plans of plan_transfer(); kept for safety
+  if (p.obstacle_check != nullptr) {
+    out.clearance = p.obstacle_check->check(q_start, b.q, b.time, p.start_time);
+    out.clearance.candidates = 1;
+    bool blended = false;
+    for (Scalar o : b.overlap) blended = blended || o > Scalar(0);
+    if (!out.clearance.clear && blended) {  // stop at every waypoint: each step was checked alone
+      std::fill(max_overlap.begin(), max_overlap.end(), Scalar(0));
+      b = blend_moves(moves, max_overlap, ik.chain().limits().max_velocity, bp, inside);
+      if (!b.ok()) return out;
+      out.blends_dropped = true;
+      out.clearance = p.obstacle_check->check(q_start, b.q, b.time, p.start_time);
+      out.clearance.candidates = 2;
+    }
+    if (!out.clearance.clear) {
+      out.status = TransferStatus::Collision;
+      out.failed_step = static_cast<int>(steps.size()) - 1;
+      for (std::size_t k = 0; k < b.end_time.size(); ++k)
+        if (!(out.clearance.first_contact_time > b.end_time[k])) {
+          out.failed_step = static_cast<int>(k);
+          break;
+        }
+      return out;
+    }
+  }
   Scalar farthest = Scalar(0);
   for (std::size_t k = 0; k + 1 < steps.size(); ++k) {
     if (b.overlap[k] <= Scalar(0)) continue;

@@ -46,6 +46,19 @@
  *    the same line), inside it the tool stays within the sphere, and the joint speed and
  *    acceleration limits hold on every 500 Hz sample.
  *
+ * 5. **Collision check and repair** (TransferParams::obstacle_check, e.g.
+ *    CheckerObstacleCheck in planning/checker_obstacle_check.hpp): the path of rules 1–3
+ *    is checked over its samples, joint-linear between them (the check certifies the
+ *    path between samples, not only at them). A colliding path is replaced by the first
+ *    clear one of: the joint-space move to the nearest solution (when the path was a
+ *    line); a lift, up a vertical line to `lift_step`, 2·`lift_step`, ... above the
+ *    higher end, across by rules 1–3, down a vertical line; a joint-space move to each
+ *    other IK solution of the goal (`try_other_branches`). A move that must stay straight
+ *    (allow_joint_fallback false) is not repaired. None clear: status Collision, with the
+ *    first path's first contact in TransferPlan::clearance. Every result reports its
+ *    checked clearance (minimum, certified lower bound, closest pair).
+ *    plan_joint_move() alone is unchecked.
+ *
  * Joint *position* limits hold along every result: IK only returns solutions within the
  * limits and the joint-space segment between two such points stays in the (box-shaped)
  * limits. Joint speed and acceleration limits hold on every sample (both ratios ≤ 1 in the plan).
@@ -69,6 +82,52 @@
 #include "stackpick/planning/transfer_types.hpp"
 
 namespace stackpick {
+
+namespace detail::transfer {
+
+/// The synchronised joint-space trapezoid from @p q_start to @p qe (plan_joint_move()'s
+/// motion once its goal solution is chosen): fills plan's samples, duration, ratios, status Ok.
+template <typename Scalar>
+void joint_trapezoid(const UrInverseKinematics<Scalar>& ik, const Joints<Scalar>& q_start,
+                     const Joints<Scalar>& qe, Scalar duration, TransferTiming timing,
+                     const TransferParams<Scalar>& p, TransferPlan<Scalar>& plan) {
+  using J = Joints<Scalar>;
+  const J& vmax = ik.chain().limits().max_velocity;
+  const J dq = qe - q_start;
+  const Scalar dt = p.sample_period;
+  plan.status = TransferStatus::Ok;
+  if (dq.cwiseAbs().maxCoeff() <= Scalar(1e-12)) {  // already there: hold for the duration (if any)
+    const Scalar T = timing == TransferTiming::Duration ? duration : Scalar(0);
+    const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
+    for (int k = 1; k <= n; ++k) {
+      plan.time.push_back(k == n ? T : Scalar(k) * dt);
+      plan.q.push_back(qe);
+    }
+    plan.duration = T;
+    return;
+  }
+  // Normalised limits of s ∈ [0, 1]: joint i moves dq_i·s, so ṡ ≤ vmax_i/|dq_i|, s̈ ≤ a/|dq_i|.
+  const J g = dq.cwiseAbs().cwiseMax(J::Constant(Scalar(1e-12)));
+  const Scalar vs = (vmax.array() / g.array()).minCoeff();
+  const Scalar as = (p.joint_acceleration / g.array()).minCoeff();
+  TrapezoidalProfile<Scalar> prof(vs, as);
+  if (timing == TransferTiming::Duration && prof.duration() < duration)
+    prof = TrapezoidalProfile<Scalar>(vs, as, duration);
+  const Scalar T = prof.duration();
+  const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
+  plan.time.reserve(static_cast<std::size_t>(n));
+  plan.q.reserve(static_cast<std::size_t>(n));
+  for (int k = 1; k <= n; ++k) {
+    const Scalar t = k == n ? T : Scalar(k) * dt;
+    plan.time.push_back(t);
+    plan.q.push_back(k == n ? qe : J(q_start + dq * prof.evaluate(t).s));
+  }
+  plan.duration = T;
+  detail::transfer::ratios(q_start, plan.q, plan.time, vmax, p.joint_acceleration, dt, plan.max_speed_ratio,
+                           plan.max_acceleration_ratio);
+}
+
+}  // namespace detail::transfer
 
 /**
  * @brief A joint-space move (UR movej) from @p q_start to the IK solution of @p goal
@@ -120,62 +179,17 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
     for (const J& c : all)
       if (const Scalar tc = movej_time(c - q_start); tc < best) best = tc, qe = c;
   }
-  const J dq = *qe - q_start;
-  const Scalar dt = p.sample_period;
-  plan.status = TransferStatus::Ok;
-  if (dq.cwiseAbs().maxCoeff() <= Scalar(1e-12)) {  // already there: hold for the duration (if any)
-    const Scalar T = timing == TransferTiming::Duration ? duration : Scalar(0);
-    const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
-    for (int k = 1; k <= n; ++k) {
-      plan.time.push_back(k == n ? T : Scalar(k) * dt);
-      plan.q.push_back(*qe);
-    }
-    plan.duration = T;
-    return plan;
-  }
-  // Normalised limits of s ∈ [0, 1]: joint i moves dq_i·s, so ṡ ≤ vmax_i/|dq_i|, s̈ ≤ a/|dq_i|.
-  const J g = dq.cwiseAbs().cwiseMax(J::Constant(Scalar(1e-12)));
-  const Scalar vs = (vmax.array() / g.array()).minCoeff();
-  const Scalar as = (p.joint_acceleration / g.array()).minCoeff();
-  TrapezoidalProfile<Scalar> prof(vs, as);
-  if (timing == TransferTiming::Duration && prof.duration() < duration)
-    prof = TrapezoidalProfile<Scalar>(vs, as, duration);
-  const Scalar T = prof.duration();
-  const int n = std::max(1, static_cast<int>(std::ceil(T / dt - Scalar(1e-9))));
-  plan.time.reserve(static_cast<std::size_t>(n));
-  plan.q.reserve(static_cast<std::size_t>(n));
-  for (int k = 1; k <= n; ++k) {
-    const Scalar t = k == n ? T : Scalar(k) * dt;
-    plan.time.push_back(t);
-    plan.q.push_back(k == n ? *qe : J(q_start + dq * prof.evaluate(t).s));
-  }
-  plan.duration = T;
-  detail::transfer::ratios(q_start, plan.q, plan.time, vmax, p.joint_acceleration, dt, plan.max_speed_ratio,
-                           plan.max_acceleration_ratio);
+  detail::transfer::joint_trapezoid(ik, q_start, *qe, duration, timing, p, plan);
   return plan;
 }
 
-/**
- * @brief Plans a transfer of the tool from the pose at @p q_start to @p goal (rules 1–3 of
- * the file comment).
- * @param[in] ik       the arm's closed-form IK (its chain gives the limits and the tool)
- * @param[in] q_start  rad, joints at the start (within the limits); the line starts at
- *                     FK(q_start), so the path is continuous whatever pose the caller
- *                     believes the tool is at
- * @param[in] goal     base_T_tool at the end (rigid)
- * @param[in] duration s, the commanded duration (Duration timing; ignored by JointLimits)
- * @param[in] timing   Duration or JointLimits
- * @param[in] p        parameters
- * @return the plan; status Unreachable when the goal has no IK solution within the
- *   limits, NotALine when the line cannot be followed and allow_joint_fallback is false,
- *   InvalidInput for non-finite input. Never NaN.
- * @throws InvalidArgument naming the invalid field of @p p.
- */
+namespace detail::transfer {
+
+/// Rules 1–3 of the file comment, unchecked (plan_transfer() without obstacle_check).
 template <typename Scalar>
-TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik,
-                                   const Eigen::Matrix<Scalar, 6, 1>& q_start, const Pose<Scalar>& goal,
-                                   Scalar duration, TransferTiming timing,
-                                   const TransferParams<Scalar>& p = {}) {
+TransferPlan<Scalar> plan_rules(const UrInverseKinematics<Scalar>& ik, const Joints<Scalar>& q_start,
+                                const Pose<Scalar>& goal, Scalar duration, TransferTiming timing,
+                                const TransferParams<Scalar>& p) {
   using J = detail::transfer::Joints<Scalar>;
   validate(p);
   TransferPlan<Scalar> plan;
@@ -324,6 +338,138 @@ TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik,
   if (via) plan.via = *via;
   plan.duration = t0;
   return plan;
+}
+
+/// Appends @p leg (planned from the end of @p out) to @p out.
+template <typename Scalar>
+void append_leg(TransferPlan<Scalar>& out, const TransferPlan<Scalar>& leg) {
+  const Scalar t0 = out.duration;
+  for (std::size_t k = 0; k < leg.q.size(); ++k) {
+    out.q.push_back(leg.q[k]);
+    out.time.push_back(t0 + leg.time[k]);
+  }
+  out.duration = t0 + leg.duration;
+  out.legs += leg.legs;
+  out.max_speed_ratio = std::max(out.max_speed_ratio, leg.max_speed_ratio);
+  out.max_acceleration_ratio = std::max(out.max_acceleration_ratio, leg.max_acceleration_ratio);
+}
+
+/// The lift repair at @p h above the higher end: a vertical line up from FK(q_start), the
+/// transfer across (rules 1–3) to the point @p h above the goal's height, a vertical line
+/// down. Not ok when a vertical line cannot be followed or a leg has no plan.
+template <typename Scalar>
+TransferPlan<Scalar> lifted(const UrInverseKinematics<Scalar>& ik, const Joints<Scalar>& q_start,
+                            const Pose<Scalar>& goal, Scalar duration, TransferTiming timing,
+                            const TransferParams<Scalar>& p, Scalar h) {
+  TransferPlan<Scalar> out;
+  out.status = TransferStatus::NotALine;
+  const Pose<Scalar> start = ik.chain().forward(q_start);
+  const Scalar top = std::max(start.translation().z(), goal.translation().z()) + h;
+  Pose<Scalar> up = start, over = goal;
+  up.translation().z() = top;
+  over.translation().z() = top;
+  TransferParams<Scalar> vertical = p, across = p;
+  vertical.obstacle_check = across.obstacle_check = nullptr;
+  vertical.allow_joint_fallback = false;  // straight up and down, or no lift
+  vertical.joint_space_first = false;
+  // the vertical legs at their shortest (Duration 0: the Cartesian limits' minimum)
+  const TransferPlan<Scalar> a = plan_rules(ik, q_start, up, Scalar(0), timing, vertical);
+  if (!a.ok() || a.q.empty()) return out;
+  const TransferPlan<Scalar> b = plan_rules(ik, a.q.back(), over, duration, timing, across);
+  if (!b.ok() || b.q.empty()) return out;
+  const TransferPlan<Scalar> c = plan_rules(ik, b.q.back(), goal, Scalar(0), timing, vertical);
+  if (!c.ok() || c.q.empty()) return out;
+  for (const TransferPlan<Scalar>* leg : {&a, &b, &c}) append_leg(out, *leg);
+  out.status = TransferStatus::Ok;
+  out.kind = TransferKind::Lift;
+  out.reason = TransferReason::Collision;
+  out.repair = TransferRepair::Lift;
+  out.via = up;
+  out.lift = h;
+  return out;
+}
+
+/// Rule 5: checks @p first (a plan of plan_rules()) and, when it collides, the repairs
+/// in order (joint space to the nearest solution, lifts, the other IK solutions); the
+/// first clear one, or status Collision with the first path's clearance.
+template <typename Scalar>
+TransferPlan<Scalar> checked(const UrInverseKinematics<Scalar>& ik, const Joints<Scalar>& q_start,
+                             const Pose<Scalar>& goal, Scalar duration, TransferTiming timing,
+                             const TransferParams<Scalar>& p, TransferPlan<Scalar> first) {
+  using J = Joints<Scalar>;
+  const TransferObstacleCheck<Scalar>& check = *p.obstacle_check;
+  int candidates = 0;
+  auto clear = [&](TransferPlan<Scalar>& c) {
+    c.clearance = check.check(q_start, c.q, c.time, p.start_time);
+    c.clearance.candidates = ++candidates;
+    return c.clearance.clear;
+  };
+  if (clear(first)) return first;
+  if (p.allow_joint_fallback) {
+    if (first.kind != TransferKind::JointSpace) {
+      TransferPlan<Scalar> j = plan_joint_move(ik, q_start, goal, duration, timing, p);
+      j.reason = TransferReason::Collision;
+      j.repair = TransferRepair::JointSpace;
+      if (j.ok() && clear(j)) return j;
+    }
+    for (int i = 1; i <= p.lift_tries; ++i) {
+      TransferPlan<Scalar> l = lifted(ik, q_start, goal, duration, timing, p, p.lift_step * Scalar(i));
+      if (l.ok() && clear(l)) return l;
+    }
+    if (p.try_other_branches) {
+      const J tried = first.q.empty() ? q_start : first.q.back();
+      const J nearest = ik.nearest(goal, q_start).value_or(tried);
+      for (const J& qe : ik.solve_near(goal, q_start, q_start(5))) {
+        if ((qe - tried).cwiseAbs().maxCoeff() < Scalar(1e-6) ||
+            (qe - nearest).cwiseAbs().maxCoeff() < Scalar(1e-6))
+          continue;
+        TransferPlan<Scalar> o;
+        o.kind = TransferKind::JointSpace;
+        o.reason = TransferReason::Collision;
+        o.repair = TransferRepair::OtherBranch;
+        o.legs = 1;
+        joint_trapezoid(ik, q_start, qe, duration, timing, p, o);
+        if (clear(o)) return o;
+      }
+    }
+  }
+  TransferPlan<Scalar> none;
+  none.status = TransferStatus::Collision;
+  none.kind = first.kind;
+  none.reason = first.reason;
+  none.clearance = first.clearance;
+  none.clearance.candidates = candidates;
+  return none;
+}
+
+}  // namespace detail::transfer
+
+/**
+ * @brief Plans a transfer of the tool from the pose at @p q_start to @p goal (rules 1–3 of
+ * the file comment), and with TransferParams::obstacle_check rule 5:
+ * every candidate path is checked and a colliding one repaired.
+ * @param[in] ik       the arm's closed-form IK (its chain gives the limits and the tool)
+ * @param[in] q_start  rad, joints at the start (within the limits); the line starts at
+ *                     FK(q_start), so the path is continuous whatever pose the caller
+ *                     believes the tool is at
+ * @param[in] goal     base_T_tool at the end (rigid)
+ * @param[in] duration s, the commanded duration (Duration timing; ignored by JointLimits)
+ * @param[in] timing   Duration or JointLimits
+ * @param[in] p        parameters
+ * @return the plan; status Unreachable when the goal has no IK solution within the
+ *   limits, NotALine when the line cannot be followed and allow_joint_fallback is false,
+ *   Collision when every candidate path meets an obstacle (clearance names the first
+ *   contact of the first path), InvalidInput for non-finite input. Never NaN.
+ * @throws InvalidArgument naming the invalid field of @p p.
+ */
+template <typename Scalar>
+TransferPlan<Scalar> plan_transfer(const UrInverseKinematics<Scalar>& ik,
+                                   const Eigen::Matrix<Scalar, 6, 1>& q_start, const Pose<Scalar>& goal,
+                                   Scalar duration, TransferTiming timing,
+                                   const TransferParams<Scalar>& p = {}) {
+  TransferPlan<Scalar> plan = detail::transfer::plan_rules(ik, q_start, goal, duration, timing, p);
+  if (p.obstacle_check == nullptr || !plan.ok()) return plan;
+  return detail::transfer::checked(ik, q_start, goal, duration, timing, p, std::move(plan));
 }
 
 }  // namespace stackpick

@@ -15,6 +15,7 @@
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/geometry/types.hpp"
 #include "stackpick/motion/timed_segment.hpp"
+#include "stackpick/planning/obstacle_check.hpp"
 
 namespace stackpick {
 
@@ -29,15 +30,25 @@ enum class TransferKind {
   Line,        ///< one Cartesian line (the thesis's linear trajectory)
   ViaPoint,    ///< two Cartesian lines through a via point beside the base column
   JointSpace,  ///< a joint-space move (UR movej) to the IK solution nearest the start
+  Lift,        ///< up a vertical line, across (rules 1–3), down a vertical line: a collision repair
 };
 
-/// Why a transfer went joint-space (TransferReason::None for Line and ViaPoint).
+/// How a colliding transfer was repaired (TransferParams::obstacle_check).
+enum class TransferRepair {
+  None,         ///< the first path was clear (or nothing was checked)
+  JointSpace,   ///< the line collided; the joint-space move to the nearest solution is clear
+  Lift,         ///< a higher path: up, across, down (TransferKind::Lift)
+  OtherBranch,  ///< a joint-space move to another IK solution of the goal
+};
+
+/// Why a transfer went joint-space or was lifted (TransferReason::None for Line and ViaPoint).
 enum class TransferReason {
   None,          ///< it did not
   NoSolution,    ///< a sample of the line has no IK solution within the joint limits
   BranchSwitch,  ///< the line jumps by more than max_joint_step between samples (a singularity)
   NearSingular,  ///< the line needs more than max_speed_ratio × the joint speed limits
   Preferred,     ///< TransferParams::joint_space_first
+  Collision,     ///< the first path met an obstacle (TransferParams::obstacle_check): a repair
 };
 
 /// Whether a plan exists.
@@ -46,6 +57,7 @@ enum class TransferStatus {
   InvalidInput,  ///< a non-finite or non-rigid goal, non-finite start joints, a negative duration or one of more than 10⁷ samples
   Unreachable,   ///< the goal has no IK solution within the joint limits
   NotALine,      ///< the line cannot be followed and allow_joint_fallback is false (reason says why)
+  Collision,     ///< every candidate path meets an obstacle (TransferPlan::clearance names the first contact)
 };
 
 /// A short name for logs.
@@ -54,6 +66,7 @@ inline const char* to_string(TransferKind k) noexcept {
     case TransferKind::Line: return "line";
     case TransferKind::ViaPoint: return "via point";
     case TransferKind::JointSpace: return "joint space";
+    case TransferKind::Lift: return "lift";
   }
   return "unknown";
 }
@@ -66,6 +79,7 @@ inline const char* to_string(TransferReason r) noexcept {
     case TransferReason::BranchSwitch: return "branch switch along the line";
     case TransferReason::NearSingular: return "near-singular line";
     case TransferReason::Preferred: return "joint space preferred";
+    case TransferReason::Collision: return "collision repair";
   }
   return "unknown";
 }
@@ -77,6 +91,18 @@ inline const char* to_string(TransferStatus s) noexcept {
     case TransferStatus::InvalidInput: return "invalid input";
     case TransferStatus::Unreachable: return "unreachable";
     case TransferStatus::NotALine: return "the line cannot be followed";
+    case TransferStatus::Collision: return "collision";
+  }
+  return "unknown";
+}
+
+/// A short name for logs.
+inline const char* to_string(TransferRepair r) noexcept {
+  switch (r) {
+    case TransferRepair::None: return "none";
+    case TransferRepair::JointSpace: return "joint space";
+    case TransferRepair::Lift: return "lift";
+    case TransferRepair::OtherBranch: return "other IK branch";
   }
   return "unknown";
 }
@@ -133,6 +159,21 @@ struct TransferParams {
     c.angular_acceleration = Scalar(1.5);
     return c;
   }();
+  /// Collision check of every candidate path (not owned; nullptr: none, the paths of
+  /// rules 1–3 unchecked). A colliding path is repaired (rule 5 of planning/transfer.hpp)
+  /// or the plan is status Collision.
+  const TransferObstacleCheck<Scalar>* obstacle_check = nullptr;
+  /// s, absolute time of the transfer's start on the obstacles' clock (places the objects
+  /// riding the belt); plan_blended_transfer() advances it per step.
+  Scalar start_time = Scalar(0);
+  /// m, the lift repair's first height above the higher end; each further try adds as much
+  /// (ours: 0.10 m, about the stack height of 0.105 m).
+  Scalar lift_step = Scalar(0.10);
+  /// Lift heights tried (lift_step, 2·lift_step, ...); 0: no lift repair.
+  int lift_tries = 3;
+  /// Try joint-space moves to the goal's other IK solutions (the arm may end in another
+  /// shoulder/elbow/wrist branch) when neither the nearest one nor a lift is clear.
+  bool try_other_branches = true;
 };
 
 STACKPICK_DOUBLE_ALIAS(TransferParams);
@@ -142,7 +183,8 @@ STACKPICK_DOUBLE_ALIAS(TransferParams);
  * @throws InvalidArgument naming the field ("transfer.sample_period", ...): periods,
  * accelerations, radii, steps and ratios must be finite and > 0 (max_speed_ratio ≥ 1,
  * probe_samples ≥ 2, via_opposite in (0, π], via_min_azimuth in [0, π)), and the
- * Cartesian limits' velocities and accelerations finite and > 0.
+ * Cartesian limits' velocities and accelerations finite and > 0, start_time finite,
+ * lift_step > 0, lift_tries in [0, 100].
  */
 template <typename Scalar>
 void validate(const TransferParams<Scalar>& p) {
@@ -164,6 +206,9 @@ void validate(const TransferParams<Scalar>& p) {
   stackpick::check_positive(p.cartesian.linear_acceleration, "transfer.cartesian.linear_acceleration");
   stackpick::check_positive(p.cartesian.angular_velocity, "transfer.cartesian.angular_velocity");
   stackpick::check_positive(p.cartesian.angular_acceleration, "transfer.cartesian.angular_acceleration");
+  STACKPICK_CHECK(std::isfinite(p.start_time), "transfer.start_time", "must be finite");
+  stackpick::check_positive(p.lift_step, "transfer.lift_step");
+  STACKPICK_CHECK(p.lift_tries >= 0 && p.lift_tries <= 100, "transfer.lift_tries", "must be in [0, 100]");
 }
 
 /// A planned transfer: joint samples at increasing times, from just after the start to
@@ -187,8 +232,14 @@ struct TransferPlan {
   /// Largest |Δq̇_i / Δt| / joint_acceleration between consecutive sample intervals
   /// (from rest at the start, to rest at the end): ≤ 1 + rounding.
   Scalar max_acceleration_ratio = Scalar(0);
-  Pose<Scalar> via = Pose<Scalar>::Identity();  ///< the via point (ViaPoint only)
-  int legs = 0;                                 ///< lines executed (1 or 2; 1 for joint space)
+  /// the via point (ViaPoint), the point above the start (Lift); identity otherwise
+  Pose<Scalar> via = Pose<Scalar>::Identity();
+  int legs = 0;             ///< legs executed (1 or 2; 1 for joint space; 3 or 4 for a lift)
+  Scalar lift = Scalar(0);  ///< m, the lift above the higher end (Lift only)
+  TransferRepair repair = TransferRepair::None;  ///< how a colliding path was repaired
+  /// the collision check of the returned path (of the first contact when status Collision);
+  /// clearance.checked is false without TransferParams::obstacle_check
+  TransferClearance<Scalar> clearance;
 
   bool ok() const noexcept { return status == TransferStatus::Ok; }  ///< a plan exists
 };

@@ -45,6 +45,7 @@
 #include "stackpick/packing/gripper_sizing.hpp"
 #include "stackpick/packing/inclined_box.hpp"
 #include "stackpick/pick/cycle.hpp"
+#include "stackpick/pick/descent_check.hpp"
 #include "stackpick/pick/intercept.hpp"
 #include "stackpick/pick/servo_phases.hpp"
 #include "stackpick/pick/synchronised_approach.hpp"

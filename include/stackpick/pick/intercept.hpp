@@ -63,6 +63,9 @@ enum class InterceptStatus {
   TooUncertain,  ///< the predicted notch position's 1-σ at t1 exceeds max_position_std
   OutOfReach,    ///< the hover or touchdown point is outside the reach model
   TooLate,       ///< t1 − now − t_hover − t_down < 0: the arm cannot be there in time
+  /// the swept fixed jaw meets the moving notch plate during the descent (a checked plan:
+  /// plan_checked_intercept(), pick/descent_check.hpp)
+  JawMeetsLine,
 };
 
 /// A short name for logs ("ok", "too late", ...).
@@ -74,6 +77,7 @@ inline const char* to_string(InterceptStatus s) noexcept {
     case InterceptStatus::TooUncertain: return "too uncertain";
     case InterceptStatus::OutOfReach: return "out of reach";
     case InterceptStatus::TooLate: return "too late";
+    case InterceptStatus::JawMeetsLine: return "jaw meets line";
   }
   return "unknown";
 }

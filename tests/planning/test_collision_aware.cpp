@@ -4,6 +4,8 @@
 // the straight line provably crosses, a goal inside an obstacle that no path can reach.
 #include <cmath>
 #include <cstdio>
+#include <optional>
+#include <random>
 
 #include <stackpick/planning/blended_transfer.hpp>
 #include <stackpick/planning/checker_obstacle_check.hpp>
@@ -188,4 +190,61 @@ TEST_CASE("collision-aware parameters are checked", "[planning][collision]") {
   CHECK(std::string(to_string(TransferRepair::OtherBranch)) == "other IK branch");
   CHECK(std::string(to_string(TransferKind::Lift)) == "lift");
   CHECK(std::string(to_string(TransferReason::Collision)) == "collision repair");
+}
+
+TEST_CASE(
+    "seeded random transfers past a box: every returned path is clear by fine sampling, its minimum "
+    "bracketed",
+    "[planning][collision][random]") {
+  std::mt19937_64 g(20261219);
+  std::uniform_real_distribution<double> ux(0.45, 0.9), uy(-0.5, 0.5), uz(0.15, 0.45), uh(0.02, 0.08),
+      u(-1, 1);
+  const SerialChain<6, double> arm = wall_arm();
+  const UrInverseKinematics<double> ik(arm);
+  int ok = 0, repaired = 0, refused = 0, skipped = 0;
+  double worst_ratio = 1.0;  // largest reported / fine-sampled minimum
+  for (int trial = 0; trial < 24; ++trial) {
+    const Posed a = wall_pose(ux(g), uy(g), uz(g)), b = wall_pose(ux(g), uy(g), uz(g));
+    const Eigen::Vector3d mid =
+        0.5 * (a.translation() + b.translation()) + 0.05 * Eigen::Vector3d(u(g), u(g), 0);
+    const Eigen::Vector3d half(uh(g), uh(g), 0.5 * mid.z());
+    const CollisionChecker checker(
+        UrCollisionModel(arm), {wall_box("box", mid - half - Eigen::Vector3d(0, 0, half.z()), mid + half)});
+    const CheckerObstacleCheck<double> check(&checker);
+    // the start: the IK solution farthest from everything (the nominal one may fold the wrist
+    // onto the forearm for some poses)
+    std::optional<Q> qa;
+    double best = 1e-3;
+    for (const Q& q : ik.solve(a))
+      if (const double d = checker.clearance(q, 0.0).closest.distance; d > best) best = d, qa = q;
+    if (!qa) {
+      ++skipped;
+      continue;
+    }
+    const TransferPland plan =
+        plan_transfer(ik, *qa, b, 3.0, TransferTiming::Duration, checked_params(check));
+    if (!plan.ok()) {
+      CHECK(plan.status == TransferStatus::Collision);
+      ++refused;
+      continue;
+    }
+    ++ok;
+    repaired += plan.repair != TransferRepair::None ? 1 : 0;
+    const double fine = sampled_clearance(checker, *qa, plan.q, plan.time, 0.0, 8);
+    CHECK(fine > 0.0);
+    CHECK(plan.clearance.certified_clearance <= fine + 1e-12);
+    // An exact evaluation at least every quarter of the distance's motion bound
+    // (certified_fraction 0.75), pairs beyond the 0.10 m sphere shortcut not evaluated.
+    if (fine < 0.075) {
+      CHECK(plan.clearance.min_clearance <= fine / 0.75 + 1e-9);
+      CHECK(plan.clearance.min_clearance >= fine - 1e-3);
+      worst_ratio = std::max(worst_ratio, plan.clearance.min_clearance / fine);
+    }
+  }
+  std::printf(
+      "random transfers: %d planned (%d repaired), %d refused, %d skipped; reported/fine-sampled "
+      "minimum at most %.3f\n",
+      ok, repaired, refused, skipped, worst_ratio);
+  CHECK(ok >= 8);
+  CHECK(repaired >= 2);
 }

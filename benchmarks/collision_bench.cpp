@@ -12,6 +12,8 @@
 #include <stackpick/collision.hpp>
 #include <stackpick/kinematics/ur.hpp>
 #include <stackpick/kinematics/ur_ik.hpp>
+#include <stackpick/packing/inclined_box.hpp>
+#include <stackpick/planning/transfer.hpp>
 
 #include "bench_main.hpp"
 
@@ -303,6 +305,100 @@ void BM_Ours_CycleEverySample(benchmark::State& st) {
 }
 BENCHMARK(BM_Ours_CycleEverySample)->Unit(benchmark::kMillisecond)->Iterations(2);
 
+// Collision-aware transfer planning (plan_transfer() with CheckerObstacleCheck) beside the
+// same plan unchecked, on four cases: 0, a clear line (a far box: one candidate checked);
+// 1, a line through a 0.30 m wall, repaired by a lift (line, joint space, lift: three
+// candidates); 2, a goal inside a block, refused after every candidate (line, joint space,
+// three lifts, the other IK branches); 3, the reference cell's belt → box transfer (the
+// cycle's cell above, with its allowed contacts).
+struct TransferCase {
+  SerialChain<6, double> arm = ur10();
+  std::unique_ptr<UrInverseKinematics<double>> ik;
+  std::unique_ptr<CollisionChecker> own;
+  const CollisionChecker* checker = nullptr;
+  std::unique_ptr<CheckerObstacleCheck<double>> check;
+  Q q0;
+  Posed goal;
+  double duration = 3.0;
+};
+Posed jaw_pose(double x, double y, double z) {
+  Posed T = Posed::Identity();
+  T.linear() = Eigen::Vector3d(-1, 1, -1).asDiagonal();
+  T.translation() = Eigen::Vector3d(x, y, z);
+  return T;
+}
+Obstacle fixed_box(const char* name, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  Obstacle o;
+  o.name = name;
+  o.box = aabb_box<double>(lo, hi);
+  return o;
+}
+const TransferCase& transfer_case(int k) {
+  static std::unique_ptr<TransferCase> cases[4];
+  if (!cases[k]) {
+    auto c = std::make_unique<TransferCase>();
+    const Q nominal = (Q() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
+    if (k < 3) {
+      c->arm = ur10();
+      Posed tool = Posed::Identity();
+      tool.translation() = Eigen::Vector3d(0, 0, GripperGeometry{}.tool_length);
+      c->arm.set_tool(tool);
+      std::vector<Obstacle> obs;
+      if (k == 0) obs.push_back(fixed_box("far", {-1.0, -1.0, 0.0}, {-0.8, -0.8, 0.3}));
+      if (k == 1) obs.push_back(fixed_box("wall", {0.2, -0.005, 0.0}, {1.1, 0.005, 0.30}));
+      if (k == 2) obs.push_back(fixed_box("block", {0.55, 0.25, 0.20}, {0.65, 0.35, 0.30}));
+      c->own = std::make_unique<CollisionChecker>(UrCollisionModel(c->arm), obs);
+      c->checker = c->own.get();
+      c->ik = std::make_unique<UrInverseKinematics<double>>(c->arm);
+      c->q0 = *c->ik->nearest(jaw_pose(0.6, -0.3, 0.25), nominal);
+      c->goal = jaw_pose(0.6, 0.3, 0.25);
+    } else {
+      c->checker = cycle().checker.get();
+      c->arm = c->checker->model().chain();
+      c->ik = std::make_unique<UrInverseKinematics<double>>(c->arm);
+      const Q seed = (Q() << 2.77, -1.62, 1.44, 1.75, 1.5708, -1.94).finished();
+      c->q0 = *c->ik->nearest(jaw_pose(0.67, 0.05, 0.3), seed);
+      c->goal = place_poses(InclinedBoxd{}, 0.15).pre_place;
+      c->duration = 5.0;
+    }
+    c->check = std::make_unique<CheckerObstacleCheck<double>>(c->checker);
+    cases[k] = std::move(c);
+  }
+  return *cases[k];
+}
+TransferPland plan_case(const TransferCase& c, bool checked) {
+  TransferParamsd p;
+  if (checked) p.obstacle_check = c.check.get();
+  return plan_transfer(*c.ik, c.q0, c.goal, c.duration, TransferTiming::Duration, p);
+}
+void BM_Ours_TransferUnchecked(benchmark::State& st) {
+  const TransferCase& c = transfer_case(static_cast<int>(st.range(0)));
+  for (auto _ : st) benchmark::DoNotOptimize(plan_case(c, false).q.size());
+}
+void BM_Ours_TransferChecked(benchmark::State& st) {
+  const TransferCase& c = transfer_case(static_cast<int>(st.range(0)));
+  TransferPland plan;
+  for (auto _ : st) {
+    plan = plan_case(c, true);
+    benchmark::DoNotOptimize(plan.q.size());
+  }
+  st.counters["ok"] = plan.ok() ? 1.0 : 0.0;
+  st.counters["candidates"] = plan.clearance.candidates;
+  st.counters["repair"] = static_cast<double>(plan.repair);
+  st.counters["min_clearance_mm"] = 1e3 * plan.clearance.min_clearance;
+  st.counters["samples"] = static_cast<double>(plan.q.size());
+}
+BENCHMARK(BM_Ours_TransferUnchecked)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Ours_TransferChecked)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+STACKPICK_BENCH_RATIO("transfer, clear line: checked / unchecked", "BM_Ours_TransferChecked/0",
+                      "BM_Ours_TransferUnchecked/0");
+STACKPICK_BENCH_RATIO("transfer through a wall, lift repair: checked / unchecked",
+                      "BM_Ours_TransferChecked/1", "BM_Ours_TransferUnchecked/1");
+STACKPICK_BENCH_RATIO("transfer to a goal in a block, refused: checked / unchecked",
+                      "BM_Ours_TransferChecked/2", "BM_Ours_TransferUnchecked/2");
+STACKPICK_BENCH_RATIO("cell belt -> box transfer: checked / unchecked", "BM_Ours_TransferChecked/3",
+                      "BM_Ours_TransferUnchecked/3");
+
 #if defined(STACKPICK_HAVE_FCL)
 // The same per-sample check with FCL distances on the same solids, FCL objects built once
 // and re-posed per sample (as a planning scene updates its transforms).
@@ -319,45 +415,61 @@ Eigen::Isometry3d box_transform(const Obbd& b) {
   T.linear() = b.rotation;
   return T;
 }
-void BM_Fcl_CycleEverySample(benchmark::State& st) {
-  const Cycle& c = cycle();
-  const CollisionChecker& ck = *c.checker;
+// The smallest FCL distance over every checked pair at every sample of (q, t).
+double fcl_every_sample(const CollisionChecker& ck, const std::vector<Q>& q, const std::vector<double>& t) {
   UrBodies b;
-  ck.model().pose(c.q[0], b);
+  ck.model().pose(q[0], b);
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> body, obst;
   for (const Capsuled& l : b.links) body.push_back(fcl_of(l));
-  for (const Obbd& t : b.tool) body.push_back(fcl_of(t));
+  for (const Obbd& tb : b.tool) body.push_back(fcl_of(tb));
   for (const Obstacle& o : ck.obstacles()) obst.push_back(o.is_capsule ? fcl_of(o.capsule) : fcl_of(o.box));
-  for (auto _ : st) {
-    double m = 1e9;
-    for (std::size_t k = 0; k < c.q.size(); ++k) {
-      ck.model().pose(c.q[k], b);
-      for (int i = 0; i < ur_link_count; ++i)
-        body[static_cast<std::size_t>(i)]->setTransform(
-            capsule_transform(b.links[static_cast<std::size_t>(i)]));
-      for (int i = 0; i < tool_part_count; ++i)
-        body[static_cast<std::size_t>(ur_link_count + i)]->setTransform(
-            box_transform(b.tool[static_cast<std::size_t>(i)]));
-      for (std::size_t o = 0; o < obst.size(); ++o) {
-        const Obstacle& ob = ck.obstacles()[o];
-        if (ob.velocity.squaredNorm() == 0.0) continue;
-        Eigen::Isometry3d T = ob.is_capsule ? capsule_transform(ob.capsule) : box_transform(ob.box);
-        T.translation() += ob.velocity * c.t[k];
-        obst[o]->setTransform(T);
-      }
-      for (const CollisionPair& p : ck.pairs())
-        m = std::min(m, fcl_dist(*body[static_cast<std::size_t>(p.body)],
-                                 p.self ? *body[static_cast<std::size_t>(p.other)]
-                                        : *obst[static_cast<std::size_t>(p.other)]));
+  double m = 1e9;
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    ck.model().pose(q[k], b);
+    for (int i = 0; i < ur_link_count; ++i)
+      body[static_cast<std::size_t>(i)]->setTransform(
+          capsule_transform(b.links[static_cast<std::size_t>(i)]));
+    for (int i = 0; i < tool_part_count; ++i)
+      body[static_cast<std::size_t>(ur_link_count + i)]->setTransform(
+          box_transform(b.tool[static_cast<std::size_t>(i)]));
+    for (std::size_t o = 0; o < obst.size(); ++o) {
+      const Obstacle& ob = ck.obstacles()[o];
+      if (ob.velocity.squaredNorm() == 0.0) continue;
+      Eigen::Isometry3d T = ob.is_capsule ? capsule_transform(ob.capsule) : box_transform(ob.box);
+      T.translation() += ob.velocity * t[k];
+      obst[o]->setTransform(T);
     }
-    benchmark::DoNotOptimize(m);
+    for (const CollisionPair& p : ck.pairs())
+      m = std::min(m, fcl_dist(*body[static_cast<std::size_t>(p.body)],
+                               p.self ? *body[static_cast<std::size_t>(p.other)]
+                                      : *obst[static_cast<std::size_t>(p.other)]));
   }
+  return m;
+}
+void BM_Fcl_CycleEverySample(benchmark::State& st) {
+  const Cycle& c = cycle();
+  for (auto _ : st) benchmark::DoNotOptimize(fcl_every_sample(*c.checker, c.q, c.t));
 }
 BENCHMARK(BM_Fcl_CycleEverySample)->Unit(benchmark::kMillisecond)->Iterations(1);
 STACKPICK_BENCH_RATIO("whole cycle, every pair at every sample, FCL / ours", "BM_Fcl_CycleEverySample",
                       "BM_Ours_CycleEverySample");
 STACKPICK_BENCH_RATIO("whole cycle, FCL every sample / ours swept (certified between samples)",
                       "BM_Fcl_CycleEverySample", "BM_Ours_CycleSwept");
+
+// The FCL way of validating a planned path: every pair at every 500 Hz sample of the
+// unchecked plan (no repair, and blind between samples), beside our checked planning.
+void BM_Fcl_TransferEverySample(benchmark::State& st) {
+  const TransferCase& c = transfer_case(static_cast<int>(st.range(0)));
+  TransferPland plan = plan_case(c, false);
+  plan.q.insert(plan.q.begin(), c.q0);
+  plan.time.insert(plan.time.begin(), 0.0);
+  for (auto _ : st) benchmark::DoNotOptimize(fcl_every_sample(*c.checker, plan.q, plan.time));
+}
+BENCHMARK(BM_Fcl_TransferEverySample)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Iterations(1);
+STACKPICK_BENCH_RATIO("transfer, clear line: FCL every sample / ours checked planning",
+                      "BM_Fcl_TransferEverySample/0", "BM_Ours_TransferChecked/0");
+STACKPICK_BENCH_RATIO("cell belt -> box transfer: FCL every sample / ours checked planning",
+                      "BM_Fcl_TransferEverySample/3", "BM_Ours_TransferChecked/3");
 #endif
 STACKPICK_BENCH_RATIO("whole cycle, ours every sample / ours swept", "BM_Ours_CycleEverySample",
                       "BM_Ours_CycleSwept");

@@ -362,6 +362,21 @@ const TransferCase& transfer_case(int k) {
       c->duration = 5.0;
     }
     c->check = std::make_unique<CheckerObstacleCheck<double>>(c->checker);
+    // what each case is: the unchecked plan's contact and the checked plan's repair
+    TransferParamsd p;
+    const TransferPland raw = plan_transfer(*c->ik, c->q0, c->goal, c->duration, TransferTiming::Duration, p);
+    const TransferClearanced rc = c->check->check(c->q0, raw.q, raw.time, 0.0);
+    p.obstacle_check = c->check.get();
+    const TransferPland plan =
+        plan_transfer(*c->ik, c->q0, c->goal, c->duration, TransferTiming::Duration, p);
+    std::fprintf(
+        stderr,
+        "collision_bench: transfer case %d: unchecked %s (%s), %s%s (first contact %.3f s); checked: %s, "
+        "repair %s, %d candidates, min clearance %.2f mm at %s\n",
+        k, to_string(raw.kind), to_string(raw.reason), rc.clear ? "clear" : "collides at ",
+        rc.clear ? "" : rc.closest_pair.c_str(), rc.first_contact_time, to_string(plan.status),
+        to_string(plan.repair), plan.clearance.candidates, 1e3 * plan.clearance.min_clearance,
+        plan.clearance.closest_pair.c_str());
     cases[k] = std::move(c);
   }
   return *cases[k];

@@ -4,6 +4,7 @@
 // cross it fails with ExecutionFailure::Collision and the arm holds; without a check the
 // executor plans the line as before.
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <stackpick/execution/motion_executor.hpp>
@@ -11,6 +12,7 @@
 #include <stackpick/planning/checker_obstacle_check.hpp>
 
 #include "../planning/wall_scene.hpp"
+#include "cell_loop.hpp"
 #include "catch.hpp"
 
 using namespace stackpick;
@@ -112,4 +114,60 @@ TEST_CASE("a straight move through a wall fails with collision and the arm holds
   CHECK(std::string(to_string(ExecutionFailure::Collision)) == "collision");
   CHECK(run.moved < 1e-12);
   CHECK(exec.stats().collision_refusals == 1);
+}
+
+TEST_CASE("the cell loop's place move, checked against the fixed cell, is refused at the low box wall",
+          "[execution][collision][cycle]") {
+  const cell_loop::Timing timing = GENERATE(cell_loop::Timing::Thesis, cell_loop::Timing::JointLimits);
+  const bool allow_walls = GENERATE(false, true);
+  cell_loop::Loop loop(timing, 0.002);
+  // The fixed cell (belt, rails, box, camera): the loop's own line is not the layout's, so
+  // the line and its notches are left out.
+  std::vector<Obstacle> fixed;
+  for (const Obstacle& o : cell_obstacles(CellLayout{}))
+    if (o.kind != ObstacleKind::Line && o.kind != ObstacleKind::Notch) fixed.push_back(o);
+  GripperGeometry g;
+  g.tool_length = 0.25;  // the loop's tool
+  CollisionChecker checker(UrCollisionModel(loop.ik.chain(), g), fixed);
+  if (allow_walls)  // placing against the low wall and on the floor, as the thesis does
+    for (ToolPart jaw : {ToolPart::FixedJaw, ToolPart::MovingJaw}) {
+      checker.allow(jaw, ObstacleKind::BoxWall);
+      checker.allow(jaw, ObstacleKind::BoxFloor);
+    }
+  const CheckerObstacleCheck<double> check(&checker);
+  loop.exec.set_obstacle_check(&check);
+  std::string refused;
+  bool placed = false;
+  while (loop.t < 200.0 && !placed) {
+    loop.step();
+    if (loop.ex.failure == ExecutionFailure::Collision && refused.empty()) {
+      // the refused move, planned again with the same check: its cause
+      TransferParamsd tp;
+      tp.obstacle_check = &check;
+      tp.allow_joint_fallback = loop.last.command.motion == MotionKind::Transfer;
+      const TransferPland again =
+          plan_transfer(loop.ik, loop.robot.read().q, loop.last.command.move.end,
+                        loop.last.command.move.duration, TransferTiming::Duration, tp);
+      refused = std::string(to_string(loop.last.state)) + ": " + again.clearance.closest_pair;
+    }
+    placed = loop.cycle.stacks_placed() >= 1 && loop.last.state == CycleState::MovingToStart;
+    if (loop.last.state == CycleState::Fault || loop.last.state == CycleState::Finished) break;
+  }
+  std::printf(
+      "%s timing, jaws %s the box: placed %d, repairs %d, refusals %d (%s), min clearance %.1f mm at %s\n",
+      timing == cell_loop::Timing::Thesis ? "thesis" : "joint-limits",
+      allow_walls ? "allowed on" : "kept off", loop.cycle.stacks_placed(),
+      loop.exec.stats().collision_repairs, loop.exec.stats().collision_refusals, refused.c_str(),
+      1e3 * loop.exec.stats().min_clearance, loop.exec.stats().min_clearance_pair.c_str());
+  // The loop's 0.25 m tool does not fit the inclined box by the collision model (the
+  // collision bench's cell uses 0.32 m, docs/collision.md): the line into the box takes
+  // the fixed jaw through the low wall and, with the jaws allowed there, the gripper body.
+  // The checked executor refuses that straight move (no repair for a Line) where the
+  // unchecked one drives through; the transfers before it were checked, some repaired.
+  CHECK_FALSE(placed);
+  CHECK(refused == (allow_walls ? "moving to place: gripper_body / box_wall_low"
+                                : "moving to place: fixed_jaw / box_wall_low"));
+  CHECK(loop.exec.stats().collision_refusals >= 1);
+  CHECK(loop.exec.stats().collision_repairs >= 1);
+  CHECK(loop.exec.stats().min_clearance > 0.0);
 }

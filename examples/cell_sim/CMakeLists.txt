@@ -17,6 +17,26 @@ add_test(NAME "example: stackpick-cell-sim (one speed, 2 cycles)"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cell_sim.cmake)
 set_tests_properties("example: stackpick-cell-sim (one speed, 2 cycles)" PROPERTIES LABELS example TIMEOUT 300)
 
+# The judge and the waits: the fixed-point descent's notch contact, a gripper slower than
+# the grasp window, empty perception windows (check_cell_sim_judge.cmake).
+foreach(_case fixed_point slow_gripper empty_window)
+  add_test(NAME "example: stackpick-cell-sim judge: ${_case}"
+    COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-cell-sim> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/judge_${_case}
+            -DCASE=${_case} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cell_sim_judge.cmake)
+  set_tests_properties("example: stackpick-cell-sim judge: ${_case}" PROPERTIES LABELS example TIMEOUT 300)
+endforeach()
+
+# The joint-limit table's bars (docs/cell-sim.md "Judging by physics"): two stacks at one
+# speed, every stack placed, zero collisions, the joint speed and acceleration limits held
+# on every sample, grip margin >= 1. DISABLED: the cell does not meet them yet (the arm
+# reaches into the box through its low wall and floor, and the lift starts with a velocity
+# step); enable it when it does.
+add_test(NAME "example: stackpick-cell-sim bars: joint-limit table"
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-cell-sim> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bars
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cell_sim_bars.cmake)
+set_tests_properties("example: stackpick-cell-sim bars: joint-limit table" PROPERTIES LABELS example TIMEOUT 300
+                     DISABLED TRUE)
+
 # Bad configuration values, arguments and output folders (docs/errors.md), and the
 # damaged-file inputs of the other loaders as --config.
 add_test(NAME "example: stackpick-cell-sim refuses bad configuration, arguments and --out"

@@ -12,6 +12,7 @@
 #include <stackpick/core/error.hpp>
 #include <stackpick/io/config_reader.hpp>
 #include <stackpick/io/document.hpp>
+#include <stackpick/pick/synchronised_approach.hpp>
 
 namespace cellsim {
 
@@ -50,6 +51,16 @@ struct Config {
   double max_drift = 0.003;          ///< m, relative jaw–belt along-belt drift allowed while in the gap
   double min_notch_overlap = 0.005;  ///< m, the jaw's leading edge at least this far into the protrusion
   double max_into_line = 0.002;      ///< m, the jaw's leading edge at most this far over the line's near face
+  /// How the final descent behind the notch is flown (pick/synchronised_approach.hpp):
+  /// belt_synchronised (default: the hover point v·t_down upstream, the line to the
+  /// touchdown travels with the belt) or fixed_point (the thesis's step 7: a vertical line
+  /// to a fixed point of W, through which the notch plate moves).
+  stackpick::DescentMode descent = stackpick::DescentMode::BeltSynchronised;
+  /// The physics judge's findings (a collision, a slip: physics_judge.hpp) fail the pick.
+  /// false: they are counted and listed in the report but the geometric judge alone
+  /// decides each pick (to see what a cell would do without them, e.g. the fixed-point
+  /// descent's notch contacts over a whole run).
+  bool physics_verdict = true;
   // --- fast table (free-space moves at the joint limits) --------------------------
   bool fast_table = true;
   /// s, t_d when moves are fast: the blended hover movej + descent (0.84–0.86 s from
@@ -142,6 +153,16 @@ inline const Field<Config> kFields[] = {
     {"max_drift", &Config::max_drift, 1e-4, 0.05, "m"},
     {"min_notch_overlap", &Config::min_notch_overlap, 5e-4, 0.05, "m"},
     {"max_into_line", &Config::max_into_line, 1e-4, 0.05, "m"},
+    {"descent",
+     +[](const Node& n, Config& c, const std::string& file, const std::string& key) {
+       if (n.kind == Node::Kind::Scalar && n.text == "belt_synchronised")
+         c.descent = stackpick::DescentMode::BeltSynchronised;
+       else if (n.kind == Node::Kind::Scalar && n.text == "fixed_point")
+         c.descent = stackpick::DescentMode::FixedPoint;
+       else
+         stackpick::io::fail(file, key, &n, "must be belt_synchronised or fixed_point");
+     }},
+    {"physics_verdict", &Config::physics_verdict},
     {"fast_table", &Config::fast_table},
     {"fast_lead_time", &Config::fast_lead_time, 0.1, 10, "s"},
     {"fast_hover_speed", &Config::fast_hover_speed, 0.05, 5, "m/s"},

@@ -28,9 +28,11 @@
 #include <stackpick/execution/motion_executor.hpp>
 #include <stackpick/execution/simulated.hpp>
 #include <stackpick/pick/cycle.hpp>
+#include <stackpick/pick/synchronised_approach.hpp>
 
 #include "cell_config.hpp"
 #include "frame_perception.hpp"
+#include "physics_judge.hpp"
 #include "sim_camera.hpp"
 
 namespace cellsim {
@@ -69,6 +71,8 @@ struct Attempt {
   /// would take at infinite joint acceleration along the best path)
   std::array<double, kCycleStateCount> state_bound{};
   double max_joint_speed_ratio = 0;  ///< largest |q̇_i| / limit_i during the attempt
+  /// the physics judge's first finding during the attempt (physics_judge.hpp), empty: none
+  std::string judge_failure;
 };
 
 struct Sample {
@@ -104,6 +108,15 @@ struct RunResult {
   int blended_waypoints = 0;         ///< waypoints passed without stopping
   double blend_saved = 0;            ///< s, total time the blends saved against stopping at their waypoints
   double max_blend_distance = 0;     ///< m, farthest the tool came from a waypoint while blending
+  DescentMode descent = DescentMode::BeltSynchronised;  ///< how the final descent was flown
+  JudgeStats judge;                   ///< the physics judge's measurements (physics_judge.hpp)
+  std::vector<std::string> findings;  ///< every collision and grip finding, with the state it was in
+  /// largest |q̇_i| / limit_i and |q̈_i| / joint acceleration limit over every sample of the
+  /// moves (the executor's trajectories; the servo phases' velocity steps are reported apart)
+  double sampled_joint_speed_ratio = 0;
+  double sampled_joint_accel_ratio = 0;
+  std::string sampled_joint_accel_where;  ///< when and in which state the largest one was sampled
+  double servo_joint_accel_ratio = 0;     ///< the same over the servo phases' samples (velocity steps)
 };
 
 /// The simulated cell for one run: the world, the judge and the bookkeeping around the
@@ -121,15 +134,18 @@ class CellRun {
         exec_(ik_, executor_params(cfg, timing)),
         camera_(scene_, cfg.fps, 0.0, seed),
         perception_(camera_.renderer().camera_file()),
-        progress_(std::move(progress)) {
+        progress_(std::move(progress)),
+        judge_(ik_.chain(), cfg.tool_length) {
     scene_.belt.speed = speed;
     result_.speed = speed;
     result_.timing = timing;
     const JointVector nominal = (JointVector() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
-    const auto q0 = ik_.nearest(params_.start_pose, nominal);
+    const auto q0 = elbow_up(params_.start_pose, nominal);
     STACKPICK_CHECK(q0.has_value(), "start_pose", "not reachable by the UR10 with this tool");
     robot_.emplace(*q0);
     gripper_.open_time = cfg.gripper_open_time;
+    result_.descent = cfg.descent;
+    judge_.set_world(scene_, camera_.renderer().camera_file().world_T_camera, 0.0, -1, 0.0);
   }
 
   RunResult run() {
@@ -151,9 +167,15 @@ class CellRun {
       const JointStated js = robot_->read();
       const Eigen::Vector3d tcp = ik_.chain().forward(js.q).translation();
       if (track_) record(t, tcp, js.qdot);
+      note(judge_.sample(t, js.q, state), state, t);
+      sample_limits(t, js, state);
       // world: a new line on the belt for each wait at P_start (start_window), its frames
       auto start_window = [&] {
+        note(judge_.flush(), state, t);
         spawn_line(t);
+        judge_.set_world(scene_, camera_.renderer().camera_file().world_T_camera, true_filled_, 0,
+                         scene_.line.envelopes_per_stack * scene_.line.envelope_thickness);
+        seen = PerceptionInputd{};  // a new line: nothing seen of it yet
         perception_.reset();
         camera_.start(t_view_end_ - (n_frames - 1) / cfg_.fps);
         window = 1;
@@ -178,7 +200,12 @@ class CellRun {
       RobotStated robot = ex.robot;
       if (robot.completed_command != 0 && robot.completed_command == started && judged != started) {
         judged = started;
-        const std::string failure = judge(state, tcp, t, cur_);
+        note(judge_.flush(), state, t);
+        std::string failure = judge(state, tcp, t, cur_);
+        if (failure.empty() && cfg_.physics_verdict && have_attempt && traits(state).in_pick &&
+            !pending_.empty())
+          failure = pending_;
+        pending_.clear();
         if (!failure.empty() && traits(state).in_pick) {
           robot.failed_command = started;
           cur_.failure = failure;
@@ -195,12 +222,14 @@ class CellRun {
         cur_.success = false;
       }
       const bool offer = window == 2 && t >= retry_at - 1e-12;
-      const CycleOutputd out = cycle.step(CycleInputd{t, offer ? seen : PerceptionInputd{}, robot});
+      robot.gripper_closed = gripper_.read().closed;
+      CycleOutputd out = cycle.step(CycleInputd{t, offer ? seen : PerceptionInputd{}, robot});
       // bookkeeping of the state that ended
       if (out.state != state) {
         if (have_attempt && state != CycleState::WaitingForStack)
           cur_.state_time[static_cast<std::size_t>(state)] += t - t_state;
         if (state == CycleState::Lifting) t_pick_end = t;
+        if (out.state == CycleState::Lifting) closed_at_lift_ = gripper_.read().closed;
         if (state == CycleState::Descending) late_in_row = 0;
         if (state == CycleState::Releasing && out.event == CycleEvent::StackPlaced) cur_.success = true;
         if (state == CycleState::MovingToStart &&
@@ -215,6 +244,7 @@ class CellRun {
             }
             finish_attempt(cur_);
             have_attempt = false;
+            cur_open_ = false;
             if (result_.placed_so_far >= cfg_.stacks_per_box) break;
           }
         }
@@ -228,11 +258,16 @@ class CellRun {
         cur_.t_plan = t;
         cur_.wait_for_stack = std::max(0.0, t - t_at_start);
         fill_perception_errors(cur_);
+        judge_.new_attempt();
+        pending_.clear();
+        cur_open_ = true;
         have_attempt = true;
         refusals = 0;
+        no_stack_ = 0;
         track_ = cur_.index == 0;
       } else if (out.event == CycleEvent::Late) {
         have_attempt = false;  // abandoned before touching anything: re-planned, not a failed pick
+        cur_open_ = false;
         if (++late_in_row > 3) {
           result_.fault =
               "the hover move cannot reach the touchdown by t1 (four late hover moves in a row): raise "
@@ -242,9 +277,14 @@ class CellRun {
       } else if (offer && (out.event == CycleEvent::InterceptRefused || out.event == CycleEvent::NoStack)) {
         // refused: wait a little with the same estimate; look at a new line after a few tries
         retry_at = t + 0.2;
+        if (out.event == CycleEvent::NoStack) ++no_stack_;
         if (++refusals % 4 == 0) start_window();
         if (refusals > 40) {
-          result_.fault = std::string("no plan possible: ") + to_string(out.intercept);
+          // an empty window is "no stack seen", never the last planning result of an earlier line
+          result_.fault = no_stack_ == refusals
+                              ? std::string("no stack seen in ") + std::to_string(refusals / 4) +
+                                    " perception windows (no notch, belt estimate or stack thickness)"
+                              : std::string("no plan possible: ") + to_string(out.intercept);
           break;
         }
       } else if (out.event == CycleEvent::StackTooThick) {
@@ -262,6 +302,9 @@ class CellRun {
         cur_.thickness_true = truth_thickness_;
         booked_ = cycle.filled_length();
         true_filled_ += cycle.box_fill().packed_length(truth_thickness_);
+        note(judge_.flush(), state, t);  // the box holds one more stack from now on
+        judge_.set_world(scene_, camera_.renderer().camera_file().world_T_camera, true_filled_, 0,
+                         truth_thickness_);
         cur_.box_error = booked_ - true_filled_;
         cur_.gap_error = cycle.box_fill().packed_length(cur_.thickness_measured) -
                          cycle.box_fill().packed_length(truth_thickness_);
@@ -284,6 +327,7 @@ class CellRun {
         drift_state_ = CycleState::Idle;
       }
       const bool new_command = out.command.id != started;
+      if (cfg_.descent == DescentMode::BeltSynchronised) synchronise_descent(out, cycle.intercept_plan());
       ex = exec_.step(ExecutorInputd{t, js, gripper_.read()}, out);
       robot_->send(ex.command);
       gripper_.command(ex.gripper);
@@ -321,6 +365,8 @@ class CellRun {
     result_.blended_waypoints = st.blended_waypoints;
     result_.blend_saved = st.blend_saved;
     result_.max_blend_distance = st.max_blend_distance;
+    note(judge_.flush(), state, t);
+    result_.judge = judge_.stats();
     result_.placed = static_cast<int>(std::count_if(result_.attempts.begin(), result_.attempts.end(),
                                                     [](const Attempt& a) { return a.success; }));
     result_.finished = result_.placed >= cfg_.stacks_per_box && result_.fault.empty();
@@ -339,6 +385,31 @@ class CellRun {
     UrInverseKinematics<double> ik(chain);
     ik.set_tool(flange_T_tool);
     return ik;
+  }
+
+  /// The IK solution of @p goal nearest to @p nominal among those with the elbow up
+  /// (above the line from the shoulder to the wrist, as a UR10 beside a conveyor is run:
+  /// the base sits at the belt's level, and an elbow-down arm reaching 0.7 m out puts
+  /// its elbow into the belt). Later moves stay on its branch.
+  std::optional<JointVector> elbow_up(const Posed& goal, const JointVector& nominal) const {
+    const auto sol = ik_.solve_near(goal, nominal, nominal(5));
+    const UrCollisionModel model(ik_.chain());
+    std::optional<JointVector> best;
+    double best_d = 1e9;
+    for (int k = 0; k < sol.count; ++k) {
+      const JointVector& q = sol.q[static_cast<std::size_t>(k)];
+      std::array<Posed, 7> F;
+      model.dh_frames(q, F);
+      const Eigen::Vector3d e = F[2].translation() - F[1].translation();
+      const Eigen::Vector3d u = F[3].translation() - F[1].translation();
+      const Eigen::Vector3d e_perp = e - e.dot(u) / u.squaredNorm() * u;
+      const double d = (q - nominal).norm();
+      if (e_perp.z() > 0 && d < best_d) {
+        best = q;
+        best_d = d;
+      }
+    }
+    return best ? best : ik_.nearest(goal, nominal);
   }
 
   static CycleParamsd cycle_params(const Config& cfg, Timing timing) {
@@ -459,9 +530,65 @@ class CellRun {
                     1e3 * a.drift, 1e3 * cfg_.max_drift, st == CycleState::Slicing ? "the slice" : "the gap");
       return buf;
     }
-    if (st == CycleState::Grasping && !gripper_.read().closed)
+    if (st == CycleState::Lifting && !closed_at_lift_)
       return "stack pickup: the gripper had not reached full force when the lift began";
     return {};
+  }
+
+  // ---------------------------------------------------------------------------
+  // Physics judge (physics_judge.hpp)
+
+  /// Books a judge finding made while @p st ran.
+  void note(const std::string& finding, CycleState st, double t) {
+    if (finding.empty()) return;
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "t = %.3f s, %s: ", t, to_string(st));
+    result_.findings.push_back(buf + finding);
+    if (pending_.empty()) pending_ = finding;
+    if (cfg_.physics_verdict && cur_open_ && cur_.judge_failure.empty()) cur_.judge_failure = finding;
+  }
+
+  /// Joint speed and acceleration against the limits on every sample.
+  void sample_limits(double t, const JointStated& js, CycleState st) {
+    const auto& vmax = ik_.chain().limits().max_velocity;
+    const double acc = timing_ == Timing::Fast ? cfg_.fast_joint_acceleration : cfg_.joint_acceleration;
+    const MotionKind kind = traits(st).motion;
+    const bool servo = kind == MotionKind::Servo;
+    if (have_prev_ && t > t_prev_ + 1e-6) {
+      const double a = ((js.qdot - qdot_prev_) / (t - t_prev_)).cwiseAbs().maxCoeff() / acc;
+      double& r = servo || prev_servo_ ? result_.servo_joint_accel_ratio : result_.sampled_joint_accel_ratio;
+      if (a > r && !(servo || prev_servo_)) {
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "t = %.3f s, %s", t, to_string(st));
+        result_.sampled_joint_accel_where = buf;
+      }
+      r = std::max(r, a);
+    }
+    if (!servo) {
+      for (int i = 0; i < 6; ++i)
+        result_.sampled_joint_speed_ratio =
+            std::max(result_.sampled_joint_speed_ratio, std::abs(js.qdot(i)) / vmax(i));
+    }
+    if (!have_prev_ || t > t_prev_ + 1e-6) {
+      qdot_prev_ = js.qdot;
+      t_prev_ = t;
+      prev_servo_ = servo;
+      have_prev_ = true;
+    }
+  }
+
+  /// The belt-synchronised descent (pick/synchronised_approach.hpp) from the cycle's
+  /// fixed-point one: the hover point moves v̂·t_down upstream, so the line hover →
+  /// touchdown, timed to end at t1, travels along the belt with the notch.
+  static void synchronise_descent(CycleOutputd& out, const InterceptPland& plan) {
+    if (out.chain.count < 2 || out.chain.moves[0].state != CycleState::MovingToHover ||
+        out.chain.moves[1].state != CycleState::Descending || plan.status != InterceptStatus::Ok)
+      return;
+    const Eigen::Vector3d shift = plan.belt_speed * plan.down_move.duration * plan.world_R_A.col(1);
+    out.chain.moves[0].goal.translation() -= shift;
+    if (out.command.type != CommandType::MoveLinear || out.command.chain_id != out.chain.id) return;
+    if (out.state == CycleState::MovingToHover) out.command.move.end.translation() -= shift;
+    if (out.state == CycleState::Descending) out.command.move.start.translation() -= shift;
   }
 
   // ---------------------------------------------------------------------------
@@ -527,6 +654,10 @@ class CellRun {
   }
 
   void finish_attempt(Attempt& a) {
+    if (!a.judge_failure.empty()) {  // a collision or a slip fails the pick even after the release
+      a.success = false;
+      if (a.failure.empty()) a.failure = a.judge_failure;
+    }
     if (a.success) ++result_.placed_so_far;
     result_.attempts.push_back(a);
     track_ = false;
@@ -553,6 +684,12 @@ class CellRun {
   double gap_t0_ = 0, gap_y0_ = 0, gap_nominal_ = 0, drift_t0_ = 0, drift_rel_ = 0;
   CycleState drift_state_ = CycleState::Idle;
   bool track_ = true;
+  PhysicsJudge judge_;
+  std::string pending_;  // the judge's first finding during the running command
+  bool cur_open_ = false, closed_at_lift_ = false, have_prev_ = false, prev_servo_ = false;
+  int no_stack_ = 0;
+  double t_prev_ = 0;
+  JointVector qdot_prev_ = JointVector::Zero();
 };
 
 }  // namespace cellsim

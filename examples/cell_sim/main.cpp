@@ -151,6 +151,9 @@ Summary summarise(const RunResult& r) {
   return s;
 }
 
+/// A JSON number, or null for ±∞ (nothing measured: no approach, nothing held).
+json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
 std::string f(double v, int prec = 2) {
   char b[32];
   std::snprintf(b, sizeof b, "%.*f", prec, v);
@@ -306,6 +309,10 @@ int main(int argc, char** argv) {
   auto* stacks_opt = app.add_option("--stacks", stacks, "stacks to place per speed (default 5: a full box)")
                          ->check(CLI::Range(1, 5));
   app.add_flag("--no-fast", no_fast, "skip the second table (free-space moves at the UR10's joint limits)");
+  std::string descent;
+  app.add_option("--descent", descent,
+                 "the final descent: belt_synchronised (default) or fixed_point (the thesis's step 7)")
+      ->check(CLI::IsMember({"belt_synchronised", "fixed_point"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -322,6 +329,8 @@ int main(int argc, char** argv) {
     if (seed_opt->count()) cfg.seed = seed;
     if (stacks_opt->count()) cfg.stacks_per_box = stacks;
     if (no_fast) cfg.fast_table = false;
+    if (!descent.empty())
+      cfg.descent = descent == "fixed_point" ? DescentMode::FixedPoint : DescentMode::BeltSynchronised;
     validate(cfg);
     out_dir.emplace(out, "stackpick-cell-sim", force);  // an unusable --out fails now, not after the runs
   } catch (const std::exception& e) {
@@ -410,15 +419,16 @@ int main(int argc, char** argv) {
      << "servo " << f(cfg.servo_rate, 0) << " Hz. Wall time " << f(elapsed(), 1) << " s. "
      << "docs/cell-sim.md explains the judging rules and the metrics.\n\n";
   const std::string head =
-      "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | box-filling error "
-      "(mm) | "
+      "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | stack-length "
+      "booking "
+      "error (mm) | "
       "final fill error (mm) | notch error (mm) | velocity error (%) "
       "|\n|---|---|---|---|---|---|---|---|---|\n";
   t1 << head;
   t2 << "| belt (m/s) | grasp success (%) | avg pick (s) | avg place (s) | avg cycle (s) | thesis cycle (s) "
         "| "
-        "faster by | box-filling error (mm) |\n|---|---|---|---|---|---|---|---|\n";
-  std::ostringstream failures;
+        "faster by | stack-length booking error (mm) |\n|---|---|---|---|---|---|---|---|\n";
+  std::ostringstream failures, phys, findings;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     const RunResult& r = results[i];
     const Summary s = summarise(r);
@@ -435,7 +445,7 @@ int main(int argc, char** argv) {
                {"avg_place_s", s.place},
                {"avg_cycle_s", s.cycle},
                {"avg_wait_for_stack_s", s.wait},
-               {"box_filling_error_mm", s.box_error_mm},
+               {"stack_length_booking_error_mm", s.box_error_mm},
                {"notch_error_mm", s.notch_error_mm},
                {"notch_error_along_mean_mm", s.notch_along_mm},
                {"notch_error_max_mm", s.notch_max_mm},
@@ -451,6 +461,23 @@ int main(int argc, char** argv) {
                {"blended_waypoints", r.blended_waypoints},
                {"blend_saved_s", r.blend_saved},
                {"max_blend_distance_m", r.max_blend_distance},
+               {"descent", to_string(r.descent)},
+               {"collisions", r.judge.collisions},
+               {"min_clearance_m", finite_or_null(r.judge.min_clearance)},
+               {"min_clearance_pair", r.judge.min_clearance_pair},
+               {"certified_clearance_m", finite_or_null(r.judge.certified_clearance)},
+               {"min_notch_clearance_m", finite_or_null(r.judge.min_notch_clearance)},
+               {"notch_contacts", r.judge.notch_contacts},
+               {"grip_margin", finite_or_null(r.judge.grip_margin)},
+               {"peak_stack_acceleration", r.judge.peak_stack_acceleration},
+               {"sampled_joint_speed_ratio", r.sampled_joint_speed_ratio},
+               {"sampled_joint_acceleration_ratio", r.sampled_joint_accel_ratio},
+               {"sampled_joint_acceleration_where", r.sampled_joint_accel_where},
+               {"servo_joint_acceleration_ratio", r.servo_joint_accel_ratio},
+               {"judge_samples", r.judge.samples},
+               {"judge_exact_queries", r.judge.exact_queries},
+               {"judge_sphere_queries", r.judge.sphere_queries},
+               {"judge_findings", r.findings},
                {"frames_rendered", r.frames},
                {"sim_time_s", r.sim_time}};
     if (th)
@@ -458,7 +485,7 @@ int main(int argc, char** argv) {
                       {"avg_pick_s", th->pick},
                       {"avg_place_s", th->place},
                       {"avg_cycle_s", th->cycle},
-                      {"box_filling_error_mm", 10 * th->box_error_cm}};
+                      {"box_filling_error_mm_measured_gaps", 10 * th->box_error_cm}};
     jr["cycles"] = json::array();
     for (const auto& a : r.attempts) jr["cycles"].push_back(attempt_json(a));
     doc["runs"].push_back(jr);
@@ -468,16 +495,27 @@ int main(int argc, char** argv) {
     if (r.timing == Timing::Thesis) {
       t1 << "| " << f(r.speed, 3) << " | " << pair(s.success, th ? th->success : 0, 0) << " | "
          << pair(s.pick, th ? th->pick : 0, 2) << " | " << pair(s.place, th ? th->place : 0, 2) << " | "
-         << pair(s.cycle, th ? th->cycle : 0, 2) << " | "
-         << pair(s.box_error_mm, th ? 10 * th->box_error_cm : 0, 1) << " | " << f(s.final_box_error_mm, 1)
-         << " | " << f(s.notch_error_mm, 2) << " (max " << f(s.notch_max_mm, 2) << ") | "
-         << f(s.velocity_error_pct, 3) << " |\n";
+         << pair(s.cycle, th ? th->cycle : 0, 2) << " | " << f(s.box_error_mm, 1) << " | "
+         << f(s.final_box_error_mm, 1) << " | " << f(s.notch_error_mm, 2) << " (max " << f(s.notch_max_mm, 2)
+         << ") | " << f(s.velocity_error_pct, 3) << " |\n";
     } else {
       const double ref = th ? th->cycle : 45.0;
       t2 << "| " << f(r.speed, 3) << " | " << f(s.success, 0) << " | " << f(s.pick, 2) << " | "
          << f(s.place, 2) << " | " << f(s.cycle, 2) << " | " << f(ref, 2) << " | "
          << (s.cycle > 0 ? f(ref / s.cycle, 2) + "×" : "–") << " | " << f(s.box_error_mm, 1) << " |\n";
     }
+    auto mm = [](double v) { return std::isfinite(v) ? f(1e3 * v, 1) : std::string("–"); };
+    phys << "| " << f(r.speed, 3) << " | " << to_string(r.timing) << " | " << to_string(r.descent) << " | "
+         << r.judge.collisions << " | " << mm(r.judge.min_clearance) << " ("
+         << (r.judge.min_clearance_pair.empty() ? "–" : r.judge.min_clearance_pair) << ") | "
+         << mm(r.judge.min_notch_clearance) << " | " << r.judge.notch_contacts << " | "
+         << (std::isfinite(r.judge.grip_margin) ? f(r.judge.grip_margin, 2) : "–") << " | "
+         << f(r.sampled_joint_speed_ratio, 2) << " | " << r.judge.samples << " |\n";
+    for (std::size_t k = 0; k < std::min<std::size_t>(r.findings.size(), 8); ++k)
+      findings << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ", " << r.findings[k] << "\n";
+    if (r.findings.size() > 8)
+      findings << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ": " << r.findings.size() - 8
+               << " more (report.json judge_findings)\n";
     for (const auto& a : r.attempts)
       if (!a.success)
         failures << "- " << f(r.speed, 3) << " m/s, " << to_string(r.timing) << ", attempt " << a.index + 1
@@ -566,6 +604,24 @@ int main(int argc, char** argv) {
     md << "| waiting for a stack (perception, not in the cycle) | " << f(a.wait, 2) << " | "
        << (fast ? f(b.wait, 2) : "–") << " | 0 |\n\n";
   }
+  md << "## Judged by physics\n\n"
+     << "Every sample of every move and servo phase against the cell at that sample's time "
+        "(physics_judge.hpp, docs/cell-sim.md \"Judging by physics\"): the arm's link capsules, the "
+        "gripper and the held stack against belt, rails, line and notch plates riding the belt, box, "
+        "placed stacks and camera; the jaws against the notch plates before the probe; the grip "
+        "(thesis 3.1: 65.4 N, μ = 0.6) against the held stack's inertial load. Findings "
+     << (cfg.physics_verdict ? "fail the pick" : "are listed, not judged (physics_verdict: false)")
+     << ". Clearances in mm; the grip margin is the friction capacity over the needed force (≥ 1 holds; "
+        "holding still 2.00, the thesis's S).\n\n"
+     << "| belt (m/s) | timing | descent | collisions | min clearance (mm, pair) | min notch clearance "
+        "(mm) | notch contacts | grip margin | max joint speed / limit | samples |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
+     << phys.str() << "\n"
+     << (findings.str().empty() ? std::string() : "Findings:\n\n" + findings.str() + "\n")
+     << "The stack-length booking error is the booked minus the true packed length of each stack "
+        "(perception's thickness error), not the thesis's box-filling error, which measured the gaps "
+        "between placed stacks in the real box (Table 6.2: 11–36 mm); the simulation has no physics of "
+        "stacks settling in the box to measure such gaps.\n\n";
   md << "## Failed picks (each re-run, as in the thesis)\n\n"
      << (failures.str().empty() ? "none\n" : failures.str());
   md << "\n## Files\n\n- `overlay_<speed>.png`: first perception frame per speed, detected notches (yellow "

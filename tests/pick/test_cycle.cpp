@@ -32,6 +32,8 @@ struct Sim {
   int fail_times = 1;                     // how many times to do so
   double hover_delay = 0.0;               // extra time the integrator needs for the hover move
   std::optional<CycleState> withhold_in;  // report failure (not completion) once in this non-pick state
+  double close_time = -1;  // s the gripper takes to report closed (< 0: no signal, always true)
+  double close_started = 0;
   std::vector<CycleState> states;
   std::vector<CycleEvent> events;
   std::vector<CycleCommandd> commands;
@@ -54,6 +56,7 @@ struct Sim {
 
   CycleOutputd step() {
     perceive_now();
+    in.robot.gripper_closed = close_time < 0 || in.time - close_started >= close_time - 1e-9;
     const CycleOutputd out = cycle.step(in);
     if (states.empty() || states.back() != out.state) states.push_back(out.state);
     if (out.event != CycleEvent::None) events.push_back(out.event);
@@ -71,6 +74,7 @@ struct Sim {
   }
 
   void execute(CycleState state, const CycleCommandd& c) {
+    if (c.gripper == GripperAction::Close) close_started = in.time;
     bool fail = false;
     if (fail_in && *fail_in == state && fail_times > 0) {
       fail = true;
@@ -287,6 +291,56 @@ TEST_CASE("a failed pick is retried and leaves the filled length alone", "[pick]
     CHECK(sim.cycle.failures() == 1);
     CHECK(sim.count(CycleEvent::Planned) == 6);
   }
+}
+
+TEST_CASE("the grasp lasts until the gripper reports closed, the jaw following the belt", "[pick][cycle]") {
+  // thesis chapter 5: the gripper needs 1-2 s; here 3.5 s, longer than t_grasp = 2 s
+  Sim sim;
+  sim.close_time = 3.5;
+  for (int i = 0; i < 2000 && sim.cycle.state() != CycleState::Lifting; ++i) sim.step();
+  REQUIRE(sim.cycle.state() == CycleState::Lifting);
+  double grasp_time = 0;
+  int grasp_commands = 0;
+  const CycleParamsd p;
+  for (const auto& c : sim.commands)
+    if (c.type == CommandType::ServoTwist && c.servo.twist.linear().norm() > 0 &&
+        std::abs(c.servo.base_twist().linear().y() - sim.belt) < 1e-12 &&
+        std::abs(c.servo.base_twist().linear().x()) < 1e-12 &&
+        std::abs(c.servo.base_twist().linear().z()) < 1e-12) {
+      grasp_time += c.servo.duration;
+      ++grasp_commands;
+    }
+  // t_grasp, then 50 ms steps at the belt's velocity until closed
+  CHECK_THAT(grasp_time, WithinAbs(3.5, p.grasp_hold_step + 1e-9));
+  CHECK(grasp_commands ==
+        1 + static_cast<int>(std::ceil((3.5 - p.servo.grasp_time) / p.grasp_hold_step - 1e-9)));
+  CHECK(sim.count(CycleEvent::PickFailed) == 0);
+  sim.run();
+  CHECK(sim.cycle.state() == CycleState::Finished);
+  CHECK(sim.cycle.stacks_placed() == 5);
+}
+
+TEST_CASE("a gripper that never reports closed is a failed pick, nothing lifted", "[pick][cycle]") {
+  Sim sim;
+  sim.close_time = 1e9;
+  for (int i = 0; i < 4000 && sim.count(CycleEvent::PickFailed) == 0; ++i) sim.step();
+  REQUIRE(sim.count(CycleEvent::PickFailed) == 1);
+  CHECK(sim.cycle.state() == CycleState::RecoveringOpen);
+  CHECK(std::find(sim.states.begin(), sim.states.end(), CycleState::Lifting) == sim.states.end());
+  CHECK(sim.cycle.filled_length() == 0.0);
+  CHECK(sim.cycle.failures() == 1);
+}
+
+TEST_CASE("an empty perception window after a pick is no stack, never the last notch", "[pick][cycle]") {
+  Sim sim;
+  for (int i = 0; i < 4000 && sim.count(CycleEvent::StackPlaced) == 0; ++i) sim.step();
+  REQUIRE(sim.count(CycleEvent::StackPlaced) == 1);
+  sim.perceive = false;  // the next line never comes into view
+  for (int i = 0; i < 400; ++i) sim.step();
+  CHECK(sim.cycle.state() == CycleState::WaitingForStack);
+  CHECK(sim.count(CycleEvent::Planned) == 1);
+  CHECK(sim.count(CycleEvent::NoStack) > 100);
+  CHECK(sim.commands.back().type == CommandType::None);
 }
 
 TEST_CASE("too many failures in a row is a fault", "[pick][cycle]") {

@@ -285,6 +285,11 @@ struct RobotState {
   /// chain's next move (the cycle then issues it at once, without the wait before the descent)
   bool blending = false;
   bool stopped = false;  ///< a protective or emergency stop is active (the arm does not move)
+  /// the gripper reports full closing force (GripperState::closed). The grasp (step 13)
+  /// lasts until it does, the jaw following the belt (thesis chapter 5: the gripper needs
+  /// 1–2 s, "the robot has to keep matching the conveyor velocity until it has a stable
+  /// grasp"). An integrator without the signal leaves it true: the grasp lasts t_grasp.
+  bool gripper_closed = true;
 };
 
 /// Everything step() needs.
@@ -341,6 +346,11 @@ struct CycleParams {
   /// m, blend allowance at the hover pose (the hover move into the descent). Default 0:
   /// stop at the hover pose and wait (step 7).
   Scalar hover_blend_radius = Scalar(0);
+  /// s, the grasp's extension while the gripper has not reported closed after t_grasp:
+  /// the jaw keeps following the belt in steps of grasp_hold_step; a gripper still open
+  /// after grasp_hold_max is a failed pick. Ours: 50 ms steps, 5 s (2.5 × the thesis's 2 s).
+  Scalar grasp_hold_step = Scalar(0.05);
+  Scalar grasp_hold_max = Scalar(5.0);  ///< s, see grasp_hold_step
 
   /// The default P_start: (0.45, 0, 0.5) m, tool z down, tool y along +y_W.
   static Pose<Scalar> default_start_pose() {
@@ -386,6 +396,8 @@ class PickCycle {
     check_non_negative(p_.lift_blend_radius, "lift_blend_radius");
     check_non_negative(p_.box_blend_radius, "box_blend_radius");
     check_non_negative(p_.hover_blend_radius, "hover_blend_radius");
+    STACKPICK_CHECK(positive(p_.grasp_hold_step), "grasp_hold_step", "must be finite and > 0");
+    check_non_negative(p_.grasp_hold_max, "grasp_hold_max");
     (void)place_poses(p_.box, Scalar(0), p_.envelope, p_.place);  // checks place params against the box
   }
 
@@ -479,9 +491,23 @@ class PickCycle {
         if (done) servo(in.time, ServoPhase::SlideNotch, CycleState::SlidingNotch);
         break;
       case CycleState::SlidingNotch:
-        if (done) servo(in.time, ServoPhase::Grasp, CycleState::Grasping).gripper = GripperAction::Close;
+        if (done) {
+          servo(in.time, ServoPhase::Grasp, CycleState::Grasping).gripper = GripperAction::Close;
+          grasp_held_ = Scalar(0);
+        }
         break;
       case CycleState::Grasping:
+        if (done && !in.robot.gripper_closed) {
+          if (grasp_held_ >= p_.grasp_hold_max) {
+            out.event = fail_grasp(in.time);  // the gripper never reported closed: nothing is held
+            break;
+          }
+          // keep following the belt until the gripper reports full force
+          CycleCommand<Scalar>& c = servo(in.time, ServoPhase::Grasp, CycleState::Grasping);
+          c.servo.duration = p_.grasp_hold_step;
+          grasp_held_ += p_.grasp_hold_step;
+          break;
+        }
         if (done) {
           // the chain lift → pre-place → into the box is known now (nothing changes the fill before the release)
           place_ = fill_.next_place(p_.envelope, p_.place);
@@ -702,6 +728,20 @@ class PickCycle {
     return c;
   }
 
+  /// A grasp that never closed: a failed pick, as a failure report during it.
+  CycleEvent fail_grasp(Scalar time) noexcept {
+    ++failures_;
+    ++consecutive_failures_;
+    if (consecutive_failures_ >= p_.max_consecutive_failures) {
+      state_ = CycleState::Fault;
+      issue(time, CommandType::Fault);
+      return CycleEvent::RetriesExhausted;
+    }
+    state_ = CycleState::RecoveringOpen;
+    issue(time, CommandType::Gripper).gripper = GripperAction::Open;
+    return CycleEvent::PickFailed;
+  }
+
   CycleEvent try_plan(const CycleInput<Scalar>& in) noexcept {
     if (fill_.full()) {
       state_ = CycleState::Finished;
@@ -753,6 +793,7 @@ class PickCycle {
   PlacePoses<Scalar> place_;
   Pose<Scalar> retract_frame_ = Pose<Scalar>::Identity();
   Scalar stack_thickness_ = Scalar(0);
+  Scalar grasp_held_ = Scalar(0);  // s the grasp was extended waiting for the gripper
   int leg_ = 0;
   int failures_ = 0;
   int consecutive_failures_ = 0;

@@ -793,7 +793,6 @@ class PickCycle {
   PlacePoses<Scalar> place_;
   Pose<Scalar> retract_frame_ = Pose<Scalar>::Identity();
   Scalar stack_thickness_ = Scalar(0);
-  Scalar grasp_held_ = Scalar(0);  // s the grasp was extended waiting for the gripper
   int leg_ = 0;
   int failures_ = 0;
   int consecutive_failures_ = 0;
@@ -801,6 +800,7 @@ class PickCycle {
   CycleState stopped_from_ = CycleState::Idle;
   bool stopped_ = false;
   bool resume_requested_ = false;
+  Scalar grasp_held_ = Scalar(0);  // s the grasp was extended waiting for the gripper
 };
 
 STACKPICK_DOUBLE_ALIAS(PickCycle);

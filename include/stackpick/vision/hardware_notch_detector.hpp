@@ -184,7 +184,6 @@ class HardwareNotchDetector {
     noise_.baseline = Scalar(params.depth_noise.baseline);
     noise_.focal_px = Scalar(params.depth_noise.focal_px);
     noise_.pixel_sigma = Scalar(params.depth_noise.pixel_sigma);
-    runs_.reserve(1024);
     cands_.reserve(256);
     dcands_.reserve(256);
     druns_.reserve(1024);
@@ -229,7 +228,10 @@ class HardwareNotchDetector {
     int u0, u1;
     unsigned rows;            // bit mask of scan rows
     bool from_depth = false;  // a face found in depth (colour only refines it)
+    unsigned blind = 0;       // scan rows covered there by something wider than a notch
   };
+
+  static int popcount3(unsigned m) noexcept { return int(m & 1u) + int((m >> 1) & 1u) + int((m >> 2) & 1u); }
 
   static int radius(int k) { return k / 2; }
 
@@ -251,7 +253,13 @@ class HardwareNotchDetector {
       v_lo = std::min(v_lo, int(std::floor(std::min(e0, e1))) - off);
     else
       v_hi = std::max(v_hi, int(std::ceil(std::max(e0, e1))) + off);
-    iso_ = cv::Rect(bb[0] + p_.side_clip_px, v_lo, bb[2] - 2 * p_.side_clip_px, v_hi - v_lo) & core_.roi();
+    // The clip is against the holder brackets at the line's ends: an end of the box on the
+    // ROI's border is the line running out of view, not an end with a bracket, and is
+    // not clipped (a notch there is whole up to the border).
+    const cv::Rect& roi = core_.roi();
+    const int clip_lo = bb[0] > roi.x ? p_.side_clip_px : 0;
+    const int clip_hi = bb[0] + bb[2] < roi.x + roi.width ? p_.side_clip_px : 0;
+    iso_ = cv::Rect(bb[0] + clip_lo, v_lo, bb[2] - clip_lo - clip_hi, v_hi - v_lo) & roi;
     if (iso_.width < 16 || iso_.height < 4) return DetectionStatus::NotchSideOutOfView;
 
     const int nscan = 3;
@@ -296,12 +304,13 @@ class HardwareNotchDetector {
       if (r3.area() > 0) filter_region(color, r3, rx, rb, rg);
     }
     // Steps 4–5: adaptive threshold and row scan.
-    runs_.clear();
     float contrast_max = 0;
     // Support in depth: below a fifth of the way up to the stack tops (the depth noise is
     // millimetres, the stack height a decimetre).
     const float belt_max = float(box.support_height + Scalar(0.2) * (box.top_height - box.support_height));
     for (int k = 0; k < nscan; ++k) dstate_[std::size_t(k)].fill(kNoRow);
+    std::fill(cover_.begin(), cover_.begin() + std::min(iso_.width, kMaxRow), std::uint8_t(0));
+    std::fill(blind_.begin(), blind_.begin() + std::min(iso_.width, kMaxRow), std::uint8_t(0));
     for (int k = 0; k < nscan; ++k) {
       const int nw = iso_.width;
       if (nw > kMaxRow) return DetectionStatus::NotchSideOutOfView;
@@ -449,7 +458,10 @@ class HardwareNotchDetector {
           // not swallow a notch's run on another scan row when the rows are grouped.
           const Scalar um = Scalar(ux + (start + i - 1) / 2);
           const bool too_wide = Scalar(i - start) > max_width_px(box, um) + Scalar(2 * (rg + rb + rx));
-          if (!too_wide && runs_.size() < runs_.capacity()) runs_.push_back({ux + start, ux + i - 1, k});
+          // Columns under such a run cannot show a notch on this row (a stack's top covers
+          // the row there): the row is blind there, not evidence against a notch.
+          for (int j = start; j < i; ++j)
+            (too_wide ? blind_ : cover_)[std::size_t(zone_i0 + j)] |= std::uint8_t(1u << k);
           start = -1;
         }
       }
@@ -459,16 +471,49 @@ class HardwareNotchDetector {
       }
     }
     if (zone_n >= 16 && contrast_max < float(p_.min_contrast)) return DetectionStatus::LowContrast;
-    // Group runs overlapping across the scan rows into candidates (the thesis's pairs).
+    // Group the scan rows' runs into candidates (the thesis's pairs). A notch's side face
+    // is a plane y_W = const spanning the whole protrusion, so its strip covers the same
+    // columns on every scan row: a candidate's core is where the runs of at least
+    // min_scan_hits rows coincide (fewer where the other rows are blind there), grown by
+    // up to the filters' reach where one of those rows' runs goes on. Chaining runs that merely touch
+    // would join a notch's strip to a neighbouring piece on one row only (a stack shifted
+    // across the belt, the gripper's edge) into something wider than any notch.
     cands_.clear();
-    std::sort(runs_.begin(), runs_.end(), [](const Run& a, const Run& b) { return a.u0 < b.u0; });
-    for (const Run& r : runs_) {
-      if (!cands_.empty() && r.u0 <= cands_.back().u1 + 4) {
-        cands_.back().u1 = std::max(cands_.back().u1, r.u1);
-        cands_.back().rows |= 1u << r.row;
-      } else {
-        if (cands_.size() == cands_.capacity()) return DetectionStatus::TooManyNotches;
-        cands_.push_back({r.u0, r.u1, 1u << r.row});
+    {
+      const int n = std::min(iso_.width, kMaxRow);
+      const auto need = [&](int i) {
+        const int visible = nscan - popcount3(blind_[std::size_t(i)]);
+        return std::max(1, std::min(p_.min_scan_hits, visible));
+      };
+      for (int i = 0; i < n;) {
+        if (popcount3(cover_[std::size_t(i)]) < need(i)) {
+          ++i;
+          continue;
+        }
+        int j = i;
+        unsigned blind = 0;
+        while (j + 1 < n && popcount3(cover_[std::size_t(j + 1)]) >= need(j + 1)) ++j;
+        for (int q = i; q <= j; ++q) blind |= blind_[std::size_t(q)];
+        int a = i, b = j;
+        // Grown only along runs that go on from the core (the same row's run, not a piece
+        // of something else starting next to it).
+        while (a > 0 && (cover_[std::size_t(a - 1)] & cover_[std::size_t(a)]) != 0 && i - (a - 1) <= creach)
+          --a;
+        while (b + 1 < n && (cover_[std::size_t(b + 1)] & cover_[std::size_t(b)]) != 0 &&
+               (b + 1) - j <= creach)
+          ++b;
+        unsigned rows = 0;
+        for (int q = a; q <= b; ++q) rows |= cover_[std::size_t(q)];
+        if (!cands_.empty() && iso_.x + a <= cands_.back().u1) {
+          // Grown into the previous core: the same strip, its rows coinciding in two pieces.
+          cands_.back().u1 = iso_.x + b;
+          cands_.back().rows |= rows;
+          cands_.back().blind |= blind;
+        } else {
+          if (cands_.size() == cands_.capacity()) return DetectionStatus::TooManyNotches;
+          cands_.push_back({iso_.x + a, iso_.x + b, rows, false, blind});
+        }
+        i = j + 1;
       }
     }
     // One notch's strip can break into pieces (texture, a darker band on its face): pieces
@@ -487,6 +532,7 @@ class HardwareNotchDetector {
         if (span <= max_width_px(box, um) || joined) {
           last.u1 = std::max(last.u1, cands_[i].u1);
           last.rows |= cands_[i].rows;
+          last.blind |= cands_[i].blind;
           continue;
         }
       }
@@ -503,9 +549,11 @@ class HardwareNotchDetector {
     find_depth_candidates(box, nscan, mid_level);
     // A depth candidate that localises replaces the colour runs over it; one that does not
     // (a face the sensor eroded, smeared or holed) leaves them to colour.
+    int faces_in_depth = 0;
     for (const Candidate& d : dcands_) {
       Notch<Scalar> n;
       if (!localise(color, depth, box, d, prot, belt_max, n)) continue;
+      ++faces_in_depth;
       std::size_t keep = 0;
       for (std::size_t i = 0; i < cands_.size(); ++i)
         if (cands_[i].u1 < d.u0 - creach || cands_[i].u0 > d.u1 + creach) cands_[keep++] = cands_[i];
@@ -515,13 +563,19 @@ class HardwareNotchDetector {
       out.notches.push_back(n);
     }
     for (const Candidate& c : cands_) {
-      int hits = 0;
-      for (int k = 0; k < nscan; ++k) hits += (c.rows >> k) & 1u;
-      if (hits < p_.min_scan_hits) continue;
+      // Seen on min_scan_hits rows, or on every row not blind there.
+      if (popcount3(c.rows) < std::max(1, std::min(p_.min_scan_hits, nscan - popcount3(c.blind)))) continue;
       const Scalar um = Scalar(c.u0 + c.u1) / 2;
       if (Scalar(c.u1 - c.u0 + 1) > max_width_px(box, um) + Scalar(2 * (rg + rb + rx))) continue;
       // Cut by the isolation's ends.
       if (c.u0 <= iso_.x + zone_i0 + 1 || c.u1 >= iso_.x + zone_i0 + zone_n - 2) continue;
+      // A sensor that shows this line's faces (it placed some of them) shows a face this
+      // wide at least as pixels above the support or as holes at its depth edges: a
+      // colour run over which it reads only the support there is not a notch (glare
+      // fragments on the belt). Under a sensor blind to the notches this never applies.
+      if (faces_in_depth >= kMinFacesSeen && face_width_px(box, um) >= Scalar(2 * kFaceSeenPx) &&
+          only_support(c.u0, c.u1))
+        continue;
       // Depth evidence, where the sensor shows the face at all (never required): when the
       // face goes on in depth past the run's outer end by more than the filters' reach,
       // the run is only the foot end of a face whose top did not show in colour (low
@@ -623,6 +677,17 @@ class HardwareNotchDetector {
       dcands_[keep++] = c;
     }
     dcands_.resize(keep);
+  }
+
+  /// Whether depth reads the support, and nothing else (no hole, nothing above it), on
+  /// every pixel u0..u1 of the middle scan row (the states of the last scan).
+  bool only_support(int u0, int u1) const noexcept {
+    for (int u = u0; u <= u1; ++u) {
+      const int i = u - iso_.x;
+      if (i < 0 || i >= std::min(iso_.width, kMaxRow)) return false;
+      if (dstate_[1][std::size_t(i)] != kSupport) return false;
+    }
+    return true;
   }
 
   /// Pixels u0..u1 of the middle scan row that stand above the support in depth.
@@ -1179,15 +1244,18 @@ class HardwareNotchDetector {
   static constexpr int kTopPatchNear =
       6;  // local stack top: patch from this far from the notch and the edge ...
   static constexpr int kTopPatchFar = 40;  // ... to this far (px)
-  static constexpr int kMinTopPatch = 16;  // readings needed for a local stack-top height
-  static constexpr int kZoneStep = 32;     // column step of the colour-zone search (px)
+  static constexpr int kMinTopPatch = 16;
+  static constexpr int kMinFacesSeen =
+      2;  // faces placed in depth before depth may veto a colour run  // readings needed for a local stack-top height
+  static constexpr int kZoneStep = 32;  // column step of the colour-zone search (px)
 
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;
   StereoNoiseModel<Scalar> noise_{};  // params().depth_noise in Scalar
   cv::Mat g_, b_, f_;
   cv::Rect iso_{};
-  std::vector<Run> runs_;
+  std::array<std::uint8_t, kMaxRow> cover_{};  // per isolation column: scan rows with a notch-wide run
+  std::array<std::uint8_t, kMaxRow> blind_{};  // ... and rows under a run wider than any notch
   std::vector<Candidate> cands_, dcands_;
   std::vector<Run> druns_;
   static constexpr std::uint8_t kNoRow = 0, kHole = 1, kSupport = 2, kAbove = 3;

@@ -32,11 +32,14 @@ TEST_CASE("a line running out of the image upstream: every notch in view found, 
   const ThinProtrusionDepth mode = GENERATE(ThinProtrusionDepth::Absent, ThinProtrusionDepth::Resolved);
   DepthSensorParams depth;
   depth.protrusions = mode;
+  // 8 stacks of 155 mm and 78 mm of an unfinished one, past the image's upstream border
+  // (about -0.9 m at the line's height): the leading end downstream of the camera (0.30 m)
+  // or upstream of it (-0.30 m, where example 14 puts a new line: no face is seen edge-on,
+  // every strip is seen in perspective).
+  const double leading_y = GENERATE(0.30, -0.30);
   CellScene scene;
   scene.line.stacks = 8;
-  // 8 stacks of 155 mm and 78 mm of an unfinished one: from y_W = 0.30 m back to -1.02 m,
-  // past the image's upstream border (about -0.9 m at the line's height).
-  scene.line.leading_y = 0.30;
+  scene.line.leading_y = leading_y;
   const RgbdRenderer r(CameraIntrinsicsd{}, CameraFile::default_world_T_camera(), ColorSensorParams{}, depth);
   HardwareNotchDetectord det(r.color_camera(), r.world_T_camera(), r.depth_sensor().depth_scale);
   NotchDetectiond out;
@@ -65,10 +68,10 @@ TEST_CASE("a line running out of the image upstream: every notch in view found, 
     }
   }
   std::printf(
-      "\nline through the upstream border, thin protrusions %s: %d/%d in view found, %d false, "
-      "max %.2f mm\n",
-      to_string(mode), found, in_view, false_notches, max_abs);
+      "\nline through the upstream border, leading end at %.2f m, thin protrusions %s: %d/%d in view "
+      "found, %d false, max %.2f mm\n",
+      leading_y, to_string(mode), found, in_view, false_notches, max_abs);
   CHECK(found == in_view);
   CHECK(false_notches == 0);
-  CHECK(in_view >= int(times.size()) * 7);
+  CHECK(in_view >= int(times.size()) * (leading_y > 0 ? 7 : 3));
 }

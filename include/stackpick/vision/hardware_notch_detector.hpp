@@ -311,7 +311,16 @@ class HardwareNotchDetector {
     for (int k = 0; k < nscan; ++k) dstate_[std::size_t(k)].fill(kNoRow);
     std::fill(cover_.begin(), cover_.begin() + std::min(iso_.width, kMaxRow), std::uint8_t(0));
     std::fill(blind_.begin(), blind_.begin() + std::min(iso_.width, kMaxRow), std::uint8_t(0));
-    for (int k = 0; k < nscan; ++k) {
+    // The outermost scan row first: the strips a notch shows are narrowest there (the
+    // face's part near the line top is seen longest), so its belt colour is the cleanest
+    // reference for the rows inside it when depth cannot tell faces from belt.
+    bool have_outer = false;
+    std::array<int, 3> order{{0, 1, 2}};
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      return p_.scan_fractions[std::size_t(a)] > p_.scan_fractions[std::size_t(b)];
+    });
+    for (int kk = 0; kk < nscan; ++kk) {
+      const int k = order[std::size_t(kk)];
       const int nw = iso_.width;
       if (nw > kMaxRow) return DetectionStatus::NotchSideOutOfView;
       int valid = 0;
@@ -375,17 +384,21 @@ class HardwareNotchDetector {
       for (int s = 0; s < nsamp; ++s) {
         const int ic = std::min(s * kStep, n - 1);
         const int i0 = std::max(0, ic - half), i1 = std::min(n - 1, ic + half);
-        int nb = 0, nr = 0;
+        int nb = 0, nr = 0, no = 0;
+        const auto& oref = outer_bg_[std::size_t(s)];
+        const float otol = have_outer ? outer_tol_[std::size_t(s)] : -1.0f;
         for (int i = i0; i <= i1; i += 2) {
           nb += bl[i] ? 1 : 0;
-          if (ref_tol > 0 && rv[i] >= 0) {
-            const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
-            nr +=
-                detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, ref) <= ref_tol ? 1 : 0;
-          }
+          if (rv[i] < 0) continue;
+          const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
+          const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
+          if (ref_tol > 0) nr += detail::colour_distance(col, ref) <= ref_tol ? 1 : 0;
+          if (otol > 0) no += detail::colour_distance(col, oref) <= otol ? 1 : 0;
         }
         const bool only_belt = nb >= kMinBelt && nb < (i1 - i0) / 2 + 1;  // depth told some apart
         const bool near_ref = !only_belt && nr >= kMinBelt;
+        // No edge-on reference here: the outer row's belt colour at this sample.
+        const bool near_outer = !only_belt && !near_ref && no >= kMinBelt;
         int m = 0;
         for (int i = i0; i <= i1; i += 2) {
           const int r = rv[i];
@@ -393,6 +406,7 @@ class HardwareNotchDetector {
           const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
           const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
           if (near_ref && detail::colour_distance(col, ref) > ref_tol) continue;
+          if (near_outer && detail::colour_distance(col, oref) > otol) continue;
           for (int c = 0; c < 3; ++c) med_[std::size_t(c)][std::size_t(m)] = col[std::size_t(c)];
           if (++m >= kMedMax) break;
         }
@@ -408,6 +422,13 @@ class HardwareNotchDetector {
         }
         contrast_[std::size_t(s)] = detail::colour_distance(detail::bgr(color, r, u), bg_[std::size_t(s)]);
         contrast_max = std::max(contrast_max, contrast_[std::size_t(s)]);
+      }
+      if (kk == 0) {
+        for (int s = 0; s < nsamp; ++s) {
+          outer_bg_[std::size_t(s)] = bg_[std::size_t(s)];
+          outer_tol_[std::size_t(s)] = float(kBeltRefTolerance) * contrast_[std::size_t(s)];
+        }
+        have_outer = true;
       }
       // Score: distance from the local belt colour; noise σ from its median absolute value.
       int m = 0;
@@ -1267,6 +1288,8 @@ class HardwareNotchDetector {
   std::array<bool, kMaxRow> belt_{};
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> bg_{};
   std::array<float, kMaxRow / kStep + 2> contrast_{};
+  std::array<std::array<float, 3>, kMaxRow / kStep + 2> outer_bg_{};  // the outermost scan row's belt colour
+  std::array<float, kMaxRow / kStep + 2> outer_tol_{};                // ... and its belt tolerance
   std::array<std::array<float, kMedMax>, 3> med_{};
   std::array<float, kMaxFit> fx_{}, fy_{}, fw_{};
   std::array<bool, kMaxFit> wide_{};

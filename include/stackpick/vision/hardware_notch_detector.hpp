@@ -1073,9 +1073,11 @@ class HardwareNotchDetector {
                    int& len) noexcept {
     const int outer_end = side > 0 ? c.u1 : c.u0;
     const int w = c.u1 - c.u0 + 1;
-    if (outer_end - kSeedBeltFar < 0 || outer_end + kSeedBeltFar >= color.cols) return false;
+    // The belt beyond the end, as far as the image goes (a notch near its border).
+    const int far = std::min(kSeedBeltFar, side > 0 ? color.cols - 1 - outer_end : outer_end);
+    if (far < kSeedBeltNear + 2) return false;
     int m = 0;
-    for (int k = kSeedBeltNear; k <= kSeedBeltFar; ++k) {
+    for (int k = kSeedBeltNear; k <= far; ++k) {
       const auto px = lin(color, r, outer_end + side * k);
       for (int ch = 0; ch < 3; ++ch) med_[std::size_t(ch)][std::size_t(m)] = px[std::size_t(ch)];
       ++m;

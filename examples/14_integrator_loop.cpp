@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   SimulatedGripperd gripper;
   CellScene scene;
   scene.belt.speed = 0.019;
-  scene.line.stacks = 3;  // as the cell simulation puts them on the belt (the thesis's runs)
+  scene.line.stacks = 8;  // a line longer than the view: it runs out of the image upstream
   cellsim::SimulatedCamera camera(scene, 30.0, 0.066, 1);
   cellsim::FramePerception perception(camera.renderer().camera_file());
 

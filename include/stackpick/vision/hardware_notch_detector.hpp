@@ -12,10 +12,9 @@
  * 3. Filtering: Gaussian → bilateral → box, as in the thesis, but only on the pixels the
  *    colour scan reads (each filter's input region grown by the next filters' radii,
  *    borders reflected at the isolation rectangle exactly like filtering all of it: the
- *    output is bit-identical, see tests/detect). The colour scan covers only the columns
- *    where a notch's side face projects too narrow for depth (near the camera's own y);
- *    everywhere else a notch is found in depth: its side face stands above the support
- *    on the scan rows whatever its colour, exposure or glare, and colour only refines it.
+ *    output is bit-identical, see tests/detect). The colour scan covers the whole isolated
+ *    line: depth isolates the line and gives the stack tops; a notch's face shows in depth
+ *    only on some sensors, and there it is a candidate of its own or a check, never required.
  * 4. Colour threshold: instead of one fixed HSV range, the distance in BGR from the local
  *    belt colour (a running median along each scan row, which also removes broad glare)
  *    against a threshold that is a fraction of the local envelope/belt contrast, floored
@@ -23,7 +22,7 @@
  *    bright belts: only the contrast ratio matters.
  * 5. Row scan: several rows parallel to the line's notch-side edge (the thesis used one
  *    image row, which misses notches once the camera rolls); transitions give runs,
- *    runs overlapping over the rows are grouped into one notch (the thesis's notch pairs
+ *    the columns where the rows' runs coincide are one notch (the thesis's notch pairs
  *    are a run's two ends); a run wider than the notch face can project to (from the
  *    camera geometry, the derived form of the thesis's fixed 50 px) is not a notch.
  *    The true notch is the outer edge (thesis 4.1): decided from the camera position,

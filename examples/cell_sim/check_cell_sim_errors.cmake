@@ -28,6 +28,8 @@ set(cases
   "seed: -1|c.yaml: seed: must be in [0, 4294967295]"
   "speeds: [0.019, .nan]|c.yaml: speeds[1]: must be finite"
   "fast_table: 2|c.yaml: fast_table: must be true or false"
+  "physics_verdict: 2|c.yaml: physics_verdict: must be true or false"
+  "descent: sideways|c.yaml: descent: must be belt_synchronised or fixed_point"
   "fps_typo: 30|c.yaml: fps_typo: unknown key"
   "- 1\n- 2|c.yaml: top level: must be a map")
 foreach(c IN LISTS cases)
@@ -43,6 +45,7 @@ string(REPEAT "max_attempts: 1\n" 140000 big)
 file(WRITE ${WORK}/big.yaml "${big}")
 expect_error("a 2 MiB config" "big.yaml: larger than 1048576 bytes" --config big.yaml --out out)
 expect_error("--speed nan" "--speed" --speed nan --out out)
+expect_error("--descent sideways" "--descent" --descent sideways --out out)
 expect_error("--seed -1" "--seed" --seed -1 --out out)
 expect_error("--seed 1e23" "--seed" --seed 1e23 --out out)
 expect_error("unwritable --out" "/proc/stackpick-none/out" --out /proc/stackpick-none/out)

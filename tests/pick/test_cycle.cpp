@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <stackpick/execution/simulated.hpp>
 #include <stackpick/pick/cycle.hpp>
 
 #include "catch.hpp"
@@ -505,4 +506,110 @@ TEST_CASE("the cycle runs in single precision too", "[pick][cycle]") {
   CHECK(cycle.state() == CycleState::Finished);
   CHECK(cycle.stacks_placed() == 5);
   CHECK_THAT(double(cycle.filled_length()), WithinAbs(0.568, 1e-5));
+}
+
+namespace {
+
+/// Runs @p sim until the probe starts, then steps the probe at 2 ms with the tool moving
+/// at the probe twist and the deformation measured against a rear face @p face_offset
+/// (m) further along the belt than the intercept planned it. Returns the probe's
+/// duration (s) and the state after it.
+struct ProbeRun {
+  double duration = 0;
+  double deformation_at_end = 0;
+  CycleState after = CycleState::Idle;
+  CycleEvent event = CycleEvent::None;
+};
+ProbeRun run_probe(Sim& sim, double face_offset, bool contact = true) {
+  for (int i = 0; i < 1000 && sim.cycle.state() != CycleState::Probing; ++i) sim.step();
+  REQUIRE(sim.cycle.state() == CycleState::Probing);
+  // the command was issued but not executed by Sim::execute: undo the servo's one-shot move
+  const CycleCommandd probe = sim.commands.back();
+  REQUIRE(probe.type == CommandType::ServoTwist);
+  const double t0 = probe.issued_at;
+  sim.in.time = t0;
+  sim.in.robot.tool.translation() -= probe.servo.base_displacement();
+  sim.in.robot.completed_command = probe.id - 1;
+  const Eigen::Vector3d tcp0 = sim.in.robot.tool.translation();
+  const InterceptPland& plan = sim.cycle.intercept_plan();
+  // the true rear face: the standoff ahead of the touchdown point, moving with the belt
+  SimulatedNotchContactd contact_sensor;
+  const Eigen::Vector3d along = plan.world_R_A.col(1);
+  if (contact)
+    contact_sensor.set_face(along.dot(tcp0) + plan.standoff + face_offset, t0, plan.belt_speed, along);
+  const Eigen::Vector3d v = probe.servo.base_twist().linear();
+  ProbeRun r;
+  for (int k = 1; k < 100000; ++k) {
+    const double t = t0 + 0.002 * k;
+    sim.in.time = t;
+    sim.in.robot.tool.translation() = tcp0 + v * (t - t0);
+    if (t >= t0 + probe.servo.duration - 1e-9) sim.in.robot.completed_command = probe.id;
+    sim.in.robot.probe_deformation = contact_sensor.deformation(t, sim.in.robot.tool.translation());
+    sim.perceive_now();
+    const CycleOutputd out = sim.cycle.step(sim.in);
+    if (out.state != CycleState::Probing) {
+      r.duration = t - t0;
+      r.deformation_at_end = std::isnan(sim.in.robot.probe_deformation) ? 0 : sim.in.robot.probe_deformation;
+      r.after = out.state;
+      r.event = out.event;
+      sim.last = out.command.id;
+      return r;
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("the probe ends when the measured deformation reaches d_def", "[pick][cycle][probe]") {
+  CycleParamsd p;
+  p.probe_end = ProbeEnd::OnDeformation;
+  const double d_def = p.servo.deformation, dv = p.servo.probe_extra_speed;
+  for (double offset : {0.0, 0.001, -0.001, 0.003}) {
+    Sim sim(p);
+    const ProbeRun r = run_probe(sim, offset);
+    INFO("rear face " << 1e3 * offset << " mm further than planned");
+    CHECK(r.after == CycleState::Slicing);
+    // closed-form: (true standoff + d_def) / Δv_probe, to one 2 ms step
+    const double standoff = sim.cycle.intercept_plan().standoff + offset;
+    CHECK_THAT(r.duration, WithinAbs((standoff + d_def) / dv, 0.0021));
+    CHECK(r.deformation_at_end >= d_def);
+    CHECK(r.deformation_at_end < d_def + dv * 0.0021);
+  }
+}
+
+TEST_CASE("the fixed probe lasts (standoff + d_def) / dv wherever the face is", "[pick][cycle][probe]") {
+  CycleParamsd p;  // ProbeEnd::Fixed
+  Sim sim(p);
+  const ProbeRun r = run_probe(sim, 0.003);
+  CHECK(r.after == CycleState::Slicing);
+  const double planned = (sim.cycle.intercept_plan().standoff + p.servo.deformation) / p.servo.probe_extra_speed;
+  CHECK_THAT(r.duration, WithinAbs(planned, 0.0021));
+}
+
+TEST_CASE("a probe without contact ends on its guard time as a failed pick", "[pick][cycle][probe]") {
+  CycleParamsd p;
+  p.probe_end = ProbeEnd::OnDeformation;
+  p.probe_guard_time = 1.5;
+  Sim sim(p);
+  const ProbeRun r = run_probe(sim, 0.0, false);
+  CHECK(r.event == CycleEvent::NoContact);
+  CHECK(r.after == CycleState::RecoveringOpen);
+  CHECK_THAT(r.duration, WithinAbs(1.5, 0.0021));
+  CHECK(sim.cycle.failures() == 1);
+  CHECK(std::string(to_string(CycleEvent::NoContact)) == "no contact");
+  CHECK(std::string(to_string(ProbeEnd::OnDeformation)) == "on_deformation");
+  p.probe_guard_time = 0;
+  CHECK_THROWS_WITH(PickCycled(p), StartsWith("probe_guard_time"));
+}
+
+TEST_CASE("a plan's lead time can be given with the input", "[pick][cycle]") {
+  Sim sim;
+  for (int i = 0; i < 100 && sim.cycle.state() != CycleState::WaitingForStack; ++i) sim.step();
+  REQUIRE(sim.cycle.state() == CycleState::WaitingForStack);
+  sim.in.lead_time = 7.5;
+  const double t = sim.in.time;
+  sim.step();
+  REQUIRE(sim.cycle.state() != CycleState::WaitingForStack);
+  CHECK_THAT(sim.cycle.intercept_plan().t1, WithinAbs(t + 7.5, 1e-12));
 }

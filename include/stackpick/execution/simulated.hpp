@@ -1,7 +1,8 @@
 /**
  * @file
  * @brief Simulated hardware (Eigen only): a UR arm that follows its setpoints with an
- * optional tracking delay and obeys stops, and a gripper with a closing time. The cell
+ * optional tracking delay and obeys stops, a gripper with a closing time and the probe's
+ * contact measurement. The cell
  * simulation (examples/cell_sim) adds the camera.
  */
 #pragma once
@@ -9,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 
 #include "stackpick/core/check.hpp"
 #include "stackpick/execution/interfaces.hpp"
@@ -130,7 +132,46 @@ class SimulatedGripper : public GripperInterface<Scalar_> {
   Scalar now_ = Scalar(0), since_ = Scalar(0);
 };
 
+/**
+ * @brief The probe's contact measurement (step 9) from the true geometry: how far the
+ * gripping face (the tool point) has pushed the notch envelope ahead of its undeformed
+ * rear face, which rides the belt. The measurement a force sensor gives as force /
+ * stiffness, or a contact switch with the jaw's travel since; it feeds
+ * RobotState::probe_deformation (ProbeEnd::OnDeformation).
+ */
+template <typename Scalar_>
+class SimulatedNotchContact {
+ public:
+  using Scalar = Scalar_;                    ///< float or double
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;  ///< m, W
+
+  /**
+   * @brief The rear face to push: at @p position (m, along @p direction in W) at time
+   * @p time (s), moving at @p speed (m/s) along @p direction (unit, the belt's travel).
+   */
+  void set_face(Scalar position, Scalar time, Scalar speed, const Vector3& direction = Vector3::UnitY()) {
+    face_ = position;
+    time_ = time;
+    speed_ = speed;
+    direction_ = direction;
+    active_ = true;
+  }
+  /// No face to push (between picks): deformation() is NaN.
+  void clear() noexcept { active_ = false; }
+  /// m, the deformation at time @p t (s) with the tool point at @p tcp (W): ≥ 0, NaN without a face.
+  Scalar deformation(Scalar t, const Vector3& tcp) const noexcept {
+    if (!active_) return std::numeric_limits<Scalar>::quiet_NaN();
+    return std::max(Scalar(0), direction_.dot(tcp) - (face_ + speed_ * (t - time_)));
+  }
+
+ private:
+  Scalar face_ = Scalar(0), time_ = Scalar(0), speed_ = Scalar(0);
+  Vector3 direction_ = Vector3::UnitY();
+  bool active_ = false;
+};
+
 STACKPICK_DOUBLE_ALIAS(SimulatedRobot);
 STACKPICK_DOUBLE_ALIAS(SimulatedGripper);
+STACKPICK_DOUBLE_ALIAS(SimulatedNotchContact);
 
 }  // namespace stackpick

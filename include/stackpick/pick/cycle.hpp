@@ -190,6 +190,9 @@ enum class CycleEvent {
   RetriesExhausted,  ///< max_consecutive_failures reached: Fault
   RobotStopped,      ///< the robot reported a protective or emergency stop: Fault until resume()
   Resumed,           ///< resume() after a stop: the cycle recovers (see PickCycle::resume())
+  /// the probe ended on its guard time without the measured deformation reaching d_def
+  /// (ProbeEnd::OnDeformation): nothing pushed back, a failed pick, retried
+  NoContact,
 };
 
 /// A short name for logs.
@@ -208,6 +211,7 @@ inline const char* to_string(CycleEvent e) noexcept {
     case CycleEvent::RetriesExhausted: return "retries exhausted";
     case CycleEvent::RobotStopped: return "robot stopped";
     case CycleEvent::Resumed: return "resumed";
+    case CycleEvent::NoContact: return "no contact";
   }
   return "unknown";
 }
@@ -313,6 +317,11 @@ struct RobotState {
   /// 1–2 s, "the robot has to keep matching the conveyor velocity until it has a stable
   /// grasp"). An integrator without the signal leaves it true: the grasp lasts t_grasp.
   bool gripper_closed = true;
+  /// m, the measured deformation of the notch envelope during the probe (step 9): how far
+  /// the gripping face has pushed it ahead of its undeformed rear face (a contact or
+  /// force sensor: force / stiffness). NaN: not measured. Read only with
+  /// ProbeEnd::OnDeformation.
+  Scalar probe_deformation = std::numeric_limits<Scalar>::quiet_NaN();
 };
 
 /// Everything step() needs.
@@ -322,6 +331,9 @@ struct CycleInput {
   Scalar time = Scalar(0);             ///< s, the integrator's clock
   PerceptionInput<Scalar> perception;  ///< latest perception result
   RobotState<Scalar> robot;            ///< latest robot state
+  /// s, > 0: t_d of a plan made at this step instead of intercept.lead_time (a line's
+  /// dispatcher that times each intercept for where the touchdown is); otherwise unused.
+  Scalar lead_time = Scalar(0);
 };
 
 /// step()'s answer.
@@ -343,6 +355,17 @@ STACKPICK_DOUBLE_ALIAS(PerceptionInput);
 STACKPICK_DOUBLE_ALIAS(RobotState);
 STACKPICK_DOUBLE_ALIAS(CycleInput);
 STACKPICK_DOUBLE_ALIAS(CycleOutput);
+
+/// How the probe (step 9) ends.
+enum class ProbeEnd {
+  Fixed,          ///< after (standoff + d_def) / Δv_probe, the thesis's timing (servo_phases.hpp)
+  OnDeformation,  ///< when RobotState::probe_deformation reaches d_def, or after the guard time
+};
+
+/// A short snake_case name ("fixed", "on_deformation").
+inline const char* to_string(ProbeEnd e) noexcept {
+  return e == ProbeEnd::Fixed ? "fixed" : "on_deformation";
+}
 
 /// Cycle parameters: the sub-planners' parameters plus the cycle's own.
 template <typename Scalar_>
@@ -375,6 +398,12 @@ struct CycleParams {
   /// after grasp_hold_max is a failed pick. Ours: 50 ms steps, 5 s (2.5 × the thesis's 2 s).
   Scalar grasp_hold_step = Scalar(0.05);
   Scalar grasp_hold_max = Scalar(5.0);  ///< s, see grasp_hold_step
+  /// How the probe ends: the fixed duration (default) or the measured deformation.
+  ProbeEnd probe_end = ProbeEnd::Fixed;
+  /// s, with ProbeEnd::OnDeformation the longest probe: if the deformation has not reached
+  /// d_def by then, the pick fails (CycleEvent::NoContact). Ours: 2 s, 20 mm of relative
+  /// travel at Δv_probe = 10 mm/s, a standoff 7.6 mm longer than planned.
+  Scalar probe_guard_time = Scalar(2.0);
 
   /// The default P_start: (0.45, 0, 0.5) m, tool z down, tool y along +y_W.
   static Pose<Scalar> default_start_pose() {
@@ -422,6 +451,7 @@ class PickCycle {
     check_non_negative(p_.hover_blend_radius, "hover_blend_radius");
     STACKPICK_CHECK(positive(p_.grasp_hold_step), "grasp_hold_step", "must be finite and > 0");
     check_non_negative(p_.grasp_hold_max, "grasp_hold_max");
+    STACKPICK_CHECK(positive(p_.probe_guard_time), "probe_guard_time", "must be finite and > 0");
     (void)place_poses(p_.box, Scalar(0), p_.envelope, p_.place);  // checks place params against the box
   }
 
@@ -517,9 +547,20 @@ class PickCycle {
         if (in.time >= cmd_.wait_until) descend(in.time);
         break;
       case CycleState::Descending:
-        if (done) servo(in.time, ServoPhase::Probe, CycleState::Probing);
+        if (done) {
+          CycleCommand<Scalar>& c = servo(in.time, ServoPhase::Probe, CycleState::Probing);
+          if (p_.probe_end == ProbeEnd::OnDeformation) c.servo.duration = p_.probe_guard_time;
+        }
         break;
       case CycleState::Probing:
+        if (p_.probe_end == ProbeEnd::OnDeformation) {
+          // NaN compares false: no measurement never ends the probe, the guard does
+          if (in.robot.probe_deformation >= p_.servo.deformation)
+            servo(in.time, ServoPhase::Slice, CycleState::Slicing);
+          else if (done)
+            out.event = fail_probe(in.time);
+          break;
+        }
         if (done) servo(in.time, ServoPhase::Slice, CycleState::Slicing);
         break;
       case CycleState::Slicing:
@@ -780,6 +821,12 @@ class PickCycle {
     return CycleEvent::PickFailed;
   }
 
+  /// A probe that never reached d_def: a failed pick, as fail_grasp().
+  CycleEvent fail_probe(Scalar time) noexcept {
+    const CycleEvent e = fail_grasp(time);
+    return e == CycleEvent::PickFailed ? CycleEvent::NoContact : e;
+  }
+
   CycleEvent try_plan(const CycleInput<Scalar>& in) noexcept {
     if (fill_.full()) {
       state_ = CycleState::Finished;
@@ -792,7 +839,9 @@ class PickCycle {
     if (!(std::isfinite(*per.stack_thickness) && *per.stack_thickness > Scalar(0)))
       return CycleEvent::InvalidInput;
     if (!fill_.fits(*per.stack_thickness)) return CycleEvent::StackTooThick;
-    plan_ = plan_intercept(*per.notch, *per.conveyor, in.time, in.robot.tool, p_.intercept, p_.envelope);
+    InterceptParams<Scalar> ip = p_.intercept;
+    if (std::isfinite(in.lead_time) && in.lead_time > Scalar(0)) ip.lead_time = in.lead_time;
+    plan_ = plan_intercept(*per.notch, *per.conveyor, in.time, in.robot.tool, ip, p_.envelope);
     last_status_ = plan_.status;
     if (plan_.status != InterceptStatus::Ok) return CycleEvent::InterceptRefused;
     servo_ = plan_servo_phases(plan_.down_move.end, plan_.belt_speed, plan_.slice_sign, plan_.standoff,

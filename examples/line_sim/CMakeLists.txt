@@ -8,7 +8,7 @@ if(NOT nlohmann_json_FOUND OR NOT CLI11_FOUND)
 endif()
 
 add_executable(stackpick-line-sim main.cpp)
-target_link_libraries(stackpick-line-sim PRIVATE stackpick::core nlohmann_json::nlohmann_json CLI11::CLI11)
+target_link_libraries(stackpick-line-sim PRIVATE stackpick::core stackpick::collision nlohmann_json::nlohmann_json CLI11::CLI11)
 stackpick_own_target(stackpick-line-sim)
 
 # Smoke test: 10 simulated minutes, 4 arms at 0.024 m/s; report.json must parse and

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <random>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +25,7 @@
 #include <sstream>
 
 #include "../cell_sim/svg_plot.hpp"
+#include "cell_arm.hpp"
 #include "stackpick/core.hpp"
 
 using namespace stackpick;
@@ -47,7 +49,23 @@ struct Options {
   std::string reach = "ik";
   std::string move_times = "ik";
   double tool_length = 0.25;
+  std::string fidelity = "full";  // full | timed | both
+  std::string physics_verdict = "config";  // on | off | config (the cell Config's)
+  std::string probe = "fixed";             // fixed | contact
+  std::string cell_config;                 // a stackpick-cell-sim --config file
+  bool calibrated = false;                 // timed arms from a full-fidelity calibration sweep
 };
+
+/// The cell Config of the full-fidelity arms: the cell simulation's defaults, a --cell-config
+/// file over them, then --physics-verdict.
+cellsim::Config cell_config(const Options& o) {
+  cellsim::Config c;
+  if (!o.cell_config.empty()) cellsim::load_config(o.cell_config, c);
+  if (o.physics_verdict == "on") c.physics_verdict = true;
+  if (o.physics_verdict == "off") c.physics_verdict = false;
+  c.tool_length = o.tool_length;
+  return c;
+}
 
 CycleTiming make_timing(const Options& o) {
   CycleTiming t = o.timing == "thesis" ? thesis_cycle_timing() : joint_limit_cycle_timing();
@@ -168,6 +186,11 @@ Layout make_layout(const Options& o, const CycleTiming& timing, double speed, in
   }
   STACKPICK_CHECK(span.has_value(), "reach", "no touchdown position along the belt reaches every pick pose");
   L.span = *span;
+  // The cell's belt-synchronised descent starts v·t_down upstream of the hover point of
+  // pick_points() (CellRun::synchronise_descent): the earliest touchdown moves that far
+  // downstream; and touchdowns within 20 mm of the IK limit fail the probe in the full-
+  // fidelity cell (deformation 0.1–1.4 mm short, measured): 25 mm more.
+  L.span.upstream += speed * cellsim::Config{}.fast_down_time + 0.025;
   for (int k = 0; k < arms; ++k)
     L.areas.push_back(make_work_area(k * L.spacing, L.span, speed, timing.lead_time));
   // The camera sees the stacks 0.5 m before the first arm can plan for them (ours).
@@ -197,25 +220,98 @@ struct RunResult {
   std::vector<BeltStack> stacks;
   Layout layout;
   std::vector<MoveTimeSample> move_extra;
+  CycleTiming timing;
   double wall_s = 0;
 };
 
+/// The timed model's phases for a run at @p speed: the table of --timing, and the IK move
+/// extras of --move-times over the layout's span.
+CycleTiming base_timing(const Options& o, const Layout& layout, double speed) {
+  CycleTiming timing = make_timing(o);
+  if (o.move_times == "ik")
+    timing.move_extra = ik_move_extra(o.tool_length, layout.span, speed * timing.follow_time_max());
+  return timing;
+}
+
+linesim::CellArmParams cell_arm_params(const Options& o, const CycleTiming& timing) {
+  linesim::CellArmParams p;
+  p.cfg = cell_config(o);
+  p.timing = timing;
+  p.probe_end = o.probe == "contact" ? ProbeEnd::OnDeformation : ProbeEnd::Fixed;
+  p.grasp_on_closed = o.grasp == "event";
+  p.stacks_per_box = timing.stacks_per_box;
+  return p;
+}
+
+/// What the full-fidelity arms of a run did.
+struct FullStats {
+  long steps = 0;
+  int picks = 0, failed = 0, late = 0;
+  int collisions = 0, notch_contacts = 0;
+  double min_clearance = std::numeric_limits<double>::infinity(), grip_margin = std::numeric_limits<double>::infinity();
+  std::vector<std::string> failures;  // the first few, with the arm
+  std::vector<std::string> findings;  // the physics judge's first few
+  std::vector<std::string> lates;     // the first few re-planned picks
+  std::vector<linesim::CellPick> picks_list;
+  int faults = 0, rehomes = 0;
+  void add(const linesim::CellArm& a, int k) {
+    steps += a.steps();
+    for (const auto& p : a.picks()) {
+      ++picks;
+      late += p.late;
+      if (p.late && lates.size() < 12) {
+        char b[96];
+        std::snprintf(b, sizeof b, "arm %d, stack %d: touchdown u = %+.3f m after %d late, lead %.2f s", k,
+                      p.stack, p.u, p.late, p.touchdown_time - p.plan_time);
+        lates.push_back(b);
+      }
+      if (!p.success) {
+        ++failed;
+        char b[96];
+        std::snprintf(b, sizeof b, "arm %d, stack %d (touchdown u = %+.3f m, %d late): ", k, p.stack, p.u, p.late);
+        if (failures.size() < 12) failures.push_back(b + p.failure);
+      }
+      picks_list.push_back(p);
+    }
+    const auto& j = a.judge_stats();
+    collisions += j.collisions;
+    notch_contacts += j.notch_contacts;
+    min_clearance = std::min(min_clearance, j.min_clearance);
+    grip_margin = std::min(grip_margin, j.grip_margin);
+    for (const auto& f : a.findings())
+      if (findings.size() < 12) findings.push_back(f);
+    faults += static_cast<int>(a.faults().size());
+    rehomes += a.rehomes();
+  }
+};
+
 template <typename Progress>
-RunResult run_line(const Options& o, double speed, int arms, Progress&& progress) {
+RunResult run_line(const Options& o, double speed, int arms, Progress&& progress, bool full = false,
+                   const CycleTiming* given = nullptr, FullStats* stats = nullptr) {
   const auto t0 = std::chrono::steady_clock::now();
   RunResult r;
   r.o = o;
   r.speed = speed;
   r.arms = arms;
-  CycleTiming timing = make_timing(o);
-  r.layout = make_layout(o, timing, speed, arms);
-  if (o.move_times == "ik")
-    timing.move_extra = ik_move_extra(o.tool_length, r.layout.span, speed * timing.follow_time_max());
+  r.layout = make_layout(o, make_timing(o), speed, arms);
+  const CycleTiming timing = given ? *given : base_timing(o, r.layout, speed);
   r.move_extra = timing.move_extra;
+  r.timing = timing;
   std::vector<std::unique_ptr<LineArm>> arm_models;
-  for (int k = 0; k < arms; ++k)
-    arm_models.push_back(std::make_unique<TimedArm>(r.layout.areas[static_cast<std::size_t>(k)], timing,
-                                                    o.seed * 7919 + static_cast<std::uint64_t>(k), k));
+  std::vector<const linesim::CellArm*> cells;
+  for (int k = 0; k < arms; ++k) {
+    const WorkArea& area = r.layout.areas[static_cast<std::size_t>(k)];
+    const std::uint64_t seed = o.seed * 7919 + static_cast<std::uint64_t>(k);
+    if (full) {
+      linesim::CellArmParams ap = cell_arm_params(o, timing);
+      if (given) ap.lead_margin = 0;  // a calibrated lead has it already
+      auto a = std::make_unique<linesim::CellArm>(ap, area, speed, k, seed);
+      cells.push_back(a.get());
+      arm_models.push_back(std::move(a));
+    } else {
+      arm_models.push_back(std::make_unique<TimedArm>(area, timing, seed, k));
+    }
+  }
   PackingLine line(std::move(arm_models), make_policy(o.policy));
   ConveyorEstimated conv;
   conv.velocity = Vector3<double>(0, speed, 0);
@@ -259,8 +355,201 @@ RunResult run_line(const Options& o, double speed, int arms, Progress&& progress
     if (n_cycles[a])
       r.mean_wait[a] /= n_cycles[a], r.mean_u[a] /= n_cycles[a], r.mean_cycle[a] /= n_cycles[a];
   }
+  if (stats)
+    for (std::size_t k = 0; k < cells.size(); ++k) stats->add(*cells[k], static_cast<int>(k));
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
+}
+
+/// The calibration of the timed model from full-fidelity picks: one arm, touchdowns every
+/// 33 mm over its work area in a random order, its phases' mean durations and, against the
+/// touchdown position, the lead that reached the touchdown in time and what the whole
+/// cycle took beyond the phase means (into the transfer extra).
+struct Calibration {
+  CycleTiming timing;
+  std::vector<linesim::CellPick> picks;
+  int failed = 0;
+  double wall_s = 0;
+};
+
+Calibration calibrate(const Options& o, double speed) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Layout layout = make_layout(o, make_timing(o), speed, 1);
+  const CycleTiming base = base_timing(o, layout, speed);
+  const WorkArea& area = layout.areas.front();
+  linesim::CellArmParams ap = cell_arm_params(o, base);
+  // durations of the cycle as it runs: the physics judge's findings are counted, not
+  // failing the picks (a pick failed in the box has no place phase to time)
+  ap.cfg.physics_verdict = false;
+  ap.late_step = 0.1;  // finer steps of the lead where the timed model's is too short
+  linesim::CellArm arm(ap, area, speed, 0, o.seed * 31337 + 5);
+  Calibration c;
+  int id = 0;
+  // touchdowns every 33 mm over the area, visited in a seeded random order: what a pick
+  // costs depends on where the previous one was (the arm's joints at P_start), and the
+  // line's picks come in no particular order either
+  std::vector<double> us;
+  for (double u = area.upstream + 0.02; u <= area.exit - 0.02; u += 0.1 / 3) us.push_back(u);
+  std::shuffle(us.begin(), us.end(), std::mt19937_64(o.seed * 2654435761u + 3));
+  {
+    for (double u : us) {
+      const double tp = arm.free_time();  // as the line plans: as soon as the arm is free
+      const double lead = arm.lead_time(u);
+      BeltStack s;
+      s.id = id++;
+      s.speed = speed;
+      s.detection_time = tp;
+      s.notch_position = u - speed * lead;
+      arm.start_cycle(s, LineIntercept{tp, tp + lead, u});
+    }
+  }
+  c.picks = arm.picks();
+  CycleTiming t = base;
+  t.lead_time = base.lead_time + linesim::CellArmParams{}.lead_margin;
+  std::array<double, kCycleStateCount> mean{};
+  int n = 0;
+  for (const auto& p : c.picks) {
+    if (!p.success) {
+      ++c.failed;
+      continue;
+    }
+    for (std::size_t k = 0; k < kCycleStateCount; ++k) mean[k] += p.state_time[k];
+    ++n;
+  }
+  STACKPICK_CHECK(n >= 3, "calibration",
+                  "fewer than 3 full-fidelity picks succeeded");
+  for (auto& m : mean) m /= n;
+  auto at = [&](CycleState st) { return mean[static_cast<std::size_t>(st)]; };
+  t.probe = at(CycleState::Probing);
+  t.slice = at(CycleState::Slicing);
+  t.move_down = at(CycleState::MovingDown);
+  t.slide = at(CycleState::SlidingNotch);
+  t.grasp = at(CycleState::Grasping);
+  if (o.grasp == "event") t.grasp_timing = GraspTiming::OnEvent;
+  t.lift = at(CycleState::Lifting);
+  t.to_box = at(CycleState::MovingToPrePlace);
+  t.into_box = at(CycleState::MovingToPlace);
+  t.release = at(CycleState::Releasing);
+  t.zigzag = at(CycleState::ZigzagRetract);
+  t.out_of_box = at(CycleState::LeavingBox);
+  t.to_start = at(CycleState::MovingToStart);
+  // Per pick (by touchdown position u): the lead that reached the touchdown in time
+  // (re-planned with more lead where the hover move was late), and what the whole cycle
+  // took beyond the phase means and that lead (the transfer extra).
+  struct Sample {
+    double u, lead, cycle;
+  };
+  std::vector<Sample> smp;
+  for (const auto& p : c.picks)
+    if (p.success) smp.push_back({p.u, p.touchdown_time - p.plan_time, p.free_time - p.plan_time});
+  std::sort(smp.begin(), smp.end(), [](const Sample& a, const Sample& b) { return a.u < b.u; });
+  std::vector<MoveTimeSample> extra;
+  for (std::size_t j = 0; j < smp.size(); ++j) {
+    if (!extra.empty() && smp[j].u <= extra.back().u + 1e-6) continue;
+    // the lead at u_j: the largest of it and its neighbours', so that the interpolated lead
+    // between two samples is never shorter than what either needed
+    double lead = smp[j].lead;
+    if (j > 0) lead = std::max(lead, smp[j - 1].lead);
+    if (j + 1 < smp.size()) lead = std::max(lead, smp[j + 1].lead);
+    const double approach = lead - t.lead_time;
+    const double residual = smp[j].cycle - (t.cycle_time() + smp[j].lead - t.lead_time);
+    extra.push_back({smp[j].u, approach, residual});
+  }
+  t.move_extra = extra;
+  validate(t);
+  c.timing = t;
+  c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return c;
+}
+
+json calibration_json(const Calibration& c) {
+  json picks = json::array();
+  for (const auto& p : c.picks)
+    picks.push_back({{"u_m", p.u},
+                     {"success", p.success},
+                     {"failure", p.failure},
+                     {"lead_s", p.touchdown_time - p.plan_time},
+                     {"cycle_s", p.free_time - p.plan_time},
+                     {"late", p.late}});
+  const CycleTiming& t = c.timing;
+  json extra = json::array();
+  for (const auto& e : t.move_extra)
+    extra.push_back({{"u", e.u}, {"approach_extra", e.approach_extra}, {"transfer_extra", e.transfer_extra}});
+  return {{"picks", picks},
+          {"failed", c.failed},
+          {"wall_s", c.wall_s},
+          {"timing",
+           {{"lead_time", t.lead_time},   {"probe", t.probe},       {"slice", t.slice},
+            {"move_down", t.move_down},   {"slide", t.slide},       {"grasp", t.grasp},
+            {"lift", t.lift},             {"to_box", t.to_box},     {"into_box", t.into_box},
+            {"release", t.release},       {"zigzag", t.zigzag},     {"out_of_box", t.out_of_box},
+            {"to_start", t.to_start},     {"cycle_time", t.cycle_time()}, {"move_extra", extra}}}};
+}
+
+std::string calibration_markdown(const Calibration& c) {
+  const CycleTiming& t = c.timing;
+  std::ostringstream m;
+  char b[768];
+  std::snprintf(b, sizeof b,
+                "# Calibration of the timed model (full fidelity, one arm, %zu picks over the work area, %d "
+                "failed or late, %.1f s wall)\n\n| phase | lead | probe | slice | move down | slide | grasp | lift | "
+                "to box | into box | release | zig-zag | out | to P_start | cycle |\n|---|---|---|---|---|---|---|"
+                "---|---|---|---|---|---|---|---|\n| s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | "
+                "%.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n\n",
+                c.picks.size(), c.failed, c.wall_s, t.lead_time, t.probe, t.slice, t.move_down, t.slide, t.grasp,
+                t.lift, t.to_box, t.into_box, t.release, t.zigzag, t.out_of_box, t.to_start, t.cycle_time());
+  m << b << "| touchdown u (m) | lead (s) | cycle (s) | result |\n|---|---|---|---|\n";
+  for (const auto& p : c.picks) {
+    std::snprintf(b, sizeof b, "| %+.3f | %.2f | %.2f | %s |\n", p.u, p.touchdown_time - p.plan_time,
+                  p.free_time - p.plan_time, p.success ? "placed" : p.failure.c_str());
+    m << b;
+  }
+  m << "\n";
+  return m.str();
+}
+
+json full_json(const FullStats& s) {
+  return {{"servo_steps", s.steps},           {"picks", s.picks},
+          {"failed_picks", s.failed},         {"late_hover_moves", s.late},
+          {"judge_collisions", s.collisions}, {"judge_notch_contacts", s.notch_contacts},
+          {"judge_min_clearance_m", std::isfinite(s.min_clearance) ? s.min_clearance : -1.0},
+          {"judge_grip_margin", std::isfinite(s.grip_margin) ? s.grip_margin : -1.0},
+          {"failures", s.failures},           {"findings", s.findings},
+          {"arm_faults", s.faults},           {"rehomes", s.rehomes}};
+}
+
+std::string full_markdown(const FullStats& s) {
+  std::ostringstream m;
+  char b[512];
+  std::snprintf(b, sizeof b,
+                "Full fidelity: %d picks (%d failed, %d late hover moves re-planned), %ld loop steps; physics "
+                "judge: %d colliding command segments, %d notch contacts, min clearance %.1f mm, lowest grip "
+                "margin %.2f.\n\n",
+                s.picks, s.failed, s.late, s.steps, s.collisions, s.notch_contacts,
+                std::isfinite(s.min_clearance) ? 1e3 * s.min_clearance : -1.0,
+                std::isfinite(s.grip_margin) ? s.grip_margin : -1.0);
+  m << b;
+  if (!s.failures.empty()) {
+    m << "First failed picks:\n\n";
+    for (const auto& f : s.failures) m << "- " << f << "\n";
+    m << "\n";
+  }
+  if (!s.lates.empty()) {
+    m << "First picks re-planned after a late hover move:\n\n";
+    for (const auto& f : s.lates) m << "- " << f << "\n";
+    m << "\n";
+  }
+  if (!s.findings.empty()) {
+    m << "First findings of the physics judge:\n\n";
+    for (const auto& f : s.findings) m << "- " << f << "\n";
+    m << "\n";
+  }
+  std::snprintf(b, sizeof b,
+                "Moves back to the start joints: %d (arrived at P_start on another IK branch), after a failed "
+                "recovery move: %d.\n\n",
+                s.rehomes, s.faults);
+  m << b;
+  return m.str();
 }
 
 json run_json(const RunResult& r) {
@@ -276,7 +565,7 @@ json run_json(const RunResult& r) {
                          {"upstream", r.layout.areas[a].upstream},
                          {"allocation", r.layout.areas[a].allocation},
                          {"exit", r.layout.areas[a].exit}}}});
-  const CycleTiming t = make_timing(r.o);
+  const CycleTiming& t = r.timing;
   return {{"arms", r.arms},
           {"belt_speed", r.speed},
           {"policy", r.o.policy},
@@ -294,6 +583,7 @@ json run_json(const RunResult& r) {
           {"stacks_missed", r.counts.missed()},
           {"stacks_skipped", r.counts.skipped},
           {"stacks_passed_out", r.counts.passed_out},
+          {"stacks_failed", r.counts.failed},
           {"spacing_m", r.layout.spacing},
           {"sweep_radius_m", r.layout.sweep_radius},
           {"reach_span_m", {r.layout.span.upstream, r.layout.span.downstream}},
@@ -377,7 +667,7 @@ void write_plots(const RunResult& r, const std::string& out) {
 std::string run_markdown(const RunResult& r) {
   std::ostringstream m;
   char b[512];
-  const CycleTiming t = make_timing(r.o);
+  const CycleTiming& t = r.timing;
   std::snprintf(
       b, sizeof b,
       "## %d arms at %.3f m/s, policy %s\n\n%.0f s of supply, %s line (mean gap %.3f m), grasp %s, cycle "
@@ -446,10 +736,11 @@ int main(int argc, char** argv) {
   app.add_option("--policy", o.policy, "dispatch policy")
       ->check(CLI::IsMember({"round_robin", "first_reachable", "lookahead"}))
       ->capture_default_str();
-  app.add_option("--duration", o.duration,
-                 "simulated seconds of supply (the line then runs on until every stack is resolved)")
-      ->check(CLI::Range(1.0, 1e6))
-      ->capture_default_str();
+  double duration = 0;
+  app.add_option("--duration", duration,
+                 "simulated seconds of supply (the line then runs on until every stack is resolved); "
+                 "default 600 with full fidelity, 3600 timed")
+      ->check(CLI::Range(1.0, 1e6));
   app.add_option("--seed", o.seed, "seed of the gaps and the grasp times")->capture_default_str();
   app.add_option("--gaps", o.gaps,
                  "mean gap between stacks (m), uniform in [0, 2 mean]; 0: a continuous line")
@@ -478,6 +769,27 @@ int main(int argc, char** argv) {
                  "the box timed from UR10 IK against the touchdown position")
       ->check(CLI::IsMember({"none", "ik"}))
       ->capture_default_str();
+  app.add_option("--fidelity", o.fidelity,
+                 "full: every arm runs the cell simulation's PickCycle + MotionExecutor at 500 Hz, judged "
+                 "as the cell is; timed: the timed model; both: a calibration, then both on the same "
+                 "window, and their agreement")
+      ->check(CLI::IsMember({"full", "timed", "both"}))
+      ->capture_default_str();
+  app.add_option("--physics-verdict", o.physics_verdict,
+                 "full fidelity: the physics judge's findings fail a pick (on), are only counted (off), or "
+                 "as the cell Config says (config)")
+      ->check(CLI::IsMember({"on", "off", "config"}))
+      ->capture_default_str();
+  app.add_option("--probe", o.probe,
+                 "full fidelity: the probe lasts its fixed time, or ends on contact when the measured "
+                 "deformation reaches d_def")
+      ->check(CLI::IsMember({"fixed", "contact"}))
+      ->capture_default_str();
+  app.add_option("--cell-config", o.cell_config, "full fidelity: a stackpick-cell-sim --config file for the cell")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--calibrated", o.calibrated,
+               "timed fidelity: phase durations from a full-fidelity calibration sweep (one arm over its work "
+               "area) instead of the cell simulation's table");
   app.add_option("--out", out, "output folder (created)")->capture_default_str();
   app.add_flag("--size", size,
                "sizing table: fewest arms packing 100 % for one hour at each thesis speed, and the "
@@ -486,6 +798,13 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (size) o.fidelity = "timed";
+  o.duration = duration > 0 ? duration : (o.fidelity == "timed" ? 3600.0 : 600.0);
+  if (o.fidelity != "timed" && o.timing == "thesis") {
+    std::cerr << "stackpick-line-sim: --timing thesis is timed fidelity only (the full-fidelity arm runs the "
+                 "cell's joint-limit table)\n";
+    return 2;
   }
   const auto t_start = std::chrono::steady_clock::now();
   auto elapsed = [&] {
@@ -512,11 +831,51 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "[line %d arms, %.3f m/s, %s] %d/%d stacks, %.1f s elapsed, ETA %.1f s\n",
                      o.arms, o.speed, o.policy.c_str(), n, expected, el, el / n * std::max(0, expected - n));
       };
-      const RunResult r = run_line(o, o.speed, o.arms, progress);
-      report["runs"] = json::array({run_json(r)});
-      md << run_markdown(r);
-      write_plots(r, out);
-      md << "Plots: `packed_vs_supplied.svg`, `arm_timeline.svg`, `pick_positions.svg`.\n";
+      std::optional<Calibration> cal;
+      if (o.fidelity != "timed" || o.calibrated) {
+        std::fprintf(stderr, "[calibration] one full-fidelity arm over its work area ...\n");
+        cal = calibrate(o, o.speed);
+        md << calibration_markdown(*cal);
+        report["calibration"] = calibration_json(*cal);
+      }
+      json runs = json::array();
+      std::optional<RunResult> full_r, timed_r;
+      if (o.fidelity != "timed") {
+        FullStats st;
+        full_r = run_line(o, o.speed, o.arms, progress, true, &cal->timing, &st);
+        json j = run_json(*full_r);
+        j["fidelity"] = "full";
+        j["full"] = full_json(st);
+        runs.push_back(j);
+        md << "# Full fidelity\n\n" << run_markdown(*full_r) << full_markdown(st);
+        write_plots(*full_r, out);
+      }
+      if (o.fidelity != "full") {
+        timed_r = run_line(o, o.speed, o.arms, progress, false, cal ? &cal->timing : nullptr);
+        json j = run_json(*timed_r);
+        j["fidelity"] = cal ? "timed_calibrated" : "timed";
+        runs.push_back(j);
+        md << "# Timed" << (cal ? " (calibrated from full fidelity)" : "") << "\n\n" << run_markdown(*timed_r);
+        if (!full_r) write_plots(*timed_r, out);
+      }
+      report["runs"] = runs;
+      if (full_r && timed_r) {
+        const int a = full_r->counts.packed, b = timed_r->counts.packed;
+        const double diff = a > 0 ? std::abs(a - b) / double(a) : (b == 0 ? 0.0 : 1.0);
+        report["agreement"] = {{"packed_full", a},         {"packed_timed", b},
+                               {"supplied", full_r->counts.supplied},
+                               {"packed_fraction_full", double(a) / std::max(1, full_r->counts.supplied)},
+                               {"packed_fraction_timed", double(b) / std::max(1, timed_r->counts.supplied)},
+                               {"relative_difference", diff}};
+        char b2[256];
+        std::snprintf(b2, sizeof b2,
+                      "# Agreement\n\nStacks packed: full fidelity %d, timed (calibrated) %d of %d supplied: "
+                      "they differ by %.2f %%.\n\n",
+                      a, b, full_r->counts.supplied, 100 * diff);
+        md << b2;
+      }
+      md << "Plots (" << (full_r ? "full fidelity" : "timed")
+         << "): `packed_vs_supplied.svg`, `arm_timeline.svg`, `pick_positions.svg`.\n";
     } else {
       // Sizing: continuous line, one simulated hour per run.
       Options so = o;

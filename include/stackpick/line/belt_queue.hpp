@@ -41,6 +41,7 @@ enum class StackFate {
 enum class SkipReason {
   None,             ///< not skipped
   AssignedArmBusy,  ///< allocated to one arm (round-robin) that could not intercept it in its work area
+  PickFailed,       ///< an arm took it and the pick failed (the judge, a refused plan): not packed
 };
 
 /// A short snake_case name ("on_belt", "packed", ...).
@@ -60,6 +61,7 @@ inline const char* to_string(SkipReason r) noexcept {
   switch (r) {
     case SkipReason::None: return "none";
     case SkipReason::AssignedArmBusy: return "assigned_arm_busy";
+    case SkipReason::PickFailed: return "pick_failed";
   }
   return "unknown";
 }
@@ -97,6 +99,7 @@ struct StackCounts {
   int skipped = 0;     ///< skipped (any reason)
   int passed_out = 0;  ///< left the last work area unpicked
   int pending = 0;     ///< on the belt or assigned, not resolved yet
+  int failed = 0;      ///< of the skipped: failed picks (SkipReason::PickFailed)
   /// Stacks lost (skipped + passed out).
   int missed() const noexcept { return skipped + passed_out; }
 };
@@ -187,6 +190,15 @@ class BeltQueue {
     s.skip_reason = reason;
     s.resolved_time = time;
   }
+  /// The pick of assigned stack @p id failed at @p time: Skipped (SkipReason::PickFailed).
+  /// @throws InvalidArgument "id" unless Assigned.
+  void fail(int id, double time) {
+    BeltStack& s = stacks_[index(id)];
+    STACKPICK_CHECK(s.fate == StackFate::Assigned, "id", "only an assigned stack can fail its pick");
+    s.fate = StackFate::Skipped;
+    s.skip_reason = SkipReason::PickFailed;
+    s.resolved_time = time;
+  }
   /// No arm can intercept stack @p id any more (decided at @p time). @throws InvalidArgument "id" unless OnBelt.
   void pass_out(int id, double time) {
     BeltStack& s = stacks_[index(id)];
@@ -202,7 +214,10 @@ class BeltQueue {
     for (const auto& s : stacks_) {
       switch (s.fate) {
         case StackFate::Packed: ++c.packed; break;
-        case StackFate::Skipped: ++c.skipped; break;
+        case StackFate::Skipped:
+          ++c.skipped;
+          c.failed += s.skip_reason == SkipReason::PickFailed;
+          break;
         case StackFate::PassedOut: ++c.passed_out; break;
         default: ++c.pending; break;
       }

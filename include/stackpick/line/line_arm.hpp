@@ -41,6 +41,9 @@ struct ArmCycle {
   double free_time = 0;           ///< s, back at P_start, ready to plan the next intercept
   double grasp_time = 0;          ///< s, duration of the grasp phase of this cycle
   double box_wait = 0;            ///< s, waited above the box for an empty one (box swap)
+  /// true: the stack is in the box at placed_time; false: the pick failed, and the line
+  /// books the stack as Skipped (SkipReason::PickFailed) at placed_time
+  bool packed = true;
 };
 
 /**

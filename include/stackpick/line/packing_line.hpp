@@ -127,7 +127,10 @@ class PackingLine {
     for (std::size_t k = 0; k < in_progress_.size();) {
       const ArmCycle& c = cycles_[in_progress_[k]];
       if (c.placed_time <= now_ + kEps) {
-        queue_.pack(c.stack, c.placed_time);
+        if (c.packed)
+          queue_.pack(c.stack, c.placed_time);
+        else
+          queue_.fail(c.stack, c.placed_time);
         in_progress_.erase(in_progress_.begin() + static_cast<std::ptrdiff_t>(k));
       } else {
         ++k;

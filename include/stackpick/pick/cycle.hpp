@@ -404,6 +404,10 @@ struct CycleParams {
   /// d_def by then, the pick fails (CycleEvent::NoContact). Ours: 2 s, 20 mm of relative
   /// travel at Δv_probe = 10 mm/s, a standoff 7.6 mm longer than planned.
   Scalar probe_guard_time = Scalar(2.0);
+  /// The grasp (step 13) ends as soon as the gripper reports closed
+  /// (RobotState::gripper_closed), before t_grasp when it closes sooner. false (default):
+  /// it lasts at least t_grasp. Only for an integrator that reports the signal.
+  bool grasp_on_closed = false;
 
   /// The default P_start: (0.45, 0, 0.5) m, tool z down, tool y along +y_W.
   static Pose<Scalar> default_start_pose() {
@@ -493,7 +497,7 @@ class PickCycle {
       out.event = CycleEvent::Resumed;
       return finish(out);
     }
-    const bool done = cmd_.id != 0 && in.robot.completed_command == cmd_.id;
+    bool done = cmd_.id != 0 && in.robot.completed_command == cmd_.id;
     if (cmd_.id != 0 && in.robot.failed_command == cmd_.id && in_pick(state_)) {
       ++failures_;
       ++consecutive_failures_;
@@ -576,6 +580,8 @@ class PickCycle {
         }
         break;
       case CycleState::Grasping:
+        if (!done && p_.grasp_on_closed && in.robot.gripper_closed && in.time > cmd_.issued_at)
+          done = true;  // the event ends the grasp servo early
         if (done && !in.robot.gripper_closed) {
           if (grasp_held_ >= p_.grasp_hold_max) {
             out.event = fail_grasp(in.time);  // the gripper never reported closed: nothing is held

@@ -1,0 +1,589 @@
+// The full-fidelity arm of the packing line (docs/line.md "Full fidelity"): a LineArm
+// that runs, for every cycle the line gives it, the cell simulation's integrator loop
+//   PickCycle → MotionExecutor → SimulatedRobot, SimulatedGripper (+ SimulatedNotchContact)
+// in the arm's own frame W_k (the cell's frame shifted along the belt to the arm's base:
+// belt along +y, its own inclined box behind it), stepping at the cell's servo rate
+// (Config::servo_rate, 500 Hz), every pick judged as stackpick-cell-sim judges it: the
+// physics judge of examples/cell_sim/physics_judge.hpp on every sample (collisions of the
+// arm, the gripper and the held stack against the cell riding the belt, the jaws against
+// the notch plates, the grip margin) and the geometric checks of cell_run.hpp (touchdown
+// behind the notch and on the protrusion, the probe's deformation, the gripper closed at
+// the lift). Its geometry and parameters come from the cell's Config (cell_config.hpp).
+//
+// Perception is the line's ground truth plus the error the cell simulation measured for
+// its camera pipeline (PerceptionErrors): rendering every frame for N arms does not fit
+// the line's wall-time budget.
+//
+// A cycle is simulated whole when the line starts it (start_cycle()): an arm's cycle
+// depends only on its stack, so the line's events stay in time order.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <stackpick/collision/ur_model.hpp>
+#include <stackpick/execution/motion_executor.hpp>
+#include <stackpick/execution/simulated.hpp>
+#include <stackpick/kinematics/ur.hpp>
+#include <stackpick/kinematics/ur_ik.hpp>
+#include <stackpick/line/cycle_timing.hpp>
+#include <stackpick/line/line_arm.hpp>
+#include <stackpick/pick/cycle.hpp>
+#include <stackpick/pick/synchronised_approach.hpp>
+
+#include "../cell_sim/cell_config.hpp"
+#include "../cell_sim/physics_judge.hpp"
+
+namespace linesim {
+
+using namespace stackpick;
+using JointVector = Eigen::Matrix<double, 6, 1>;
+
+/// The perception error of the cell simulation's camera pipeline (docs/cell-sim.md,
+/// Table 6.2 judged by geometry: notch error 0.58–0.62 mm, velocity error 0.11–0.28 %,
+/// stack-length error 0.1 mm), drawn per pick as zero-mean Gaussians.
+struct PerceptionErrors {
+  double notch_std = 0.00042;      ///< m per horizontal axis (an RMS horizontal error of 0.6 mm)
+  double speed_rel_std = 0.002;    ///< relative belt speed error
+  double thickness_std = 0.0001;   ///< m, stack length error
+  double reported_std = 0.001;     ///< m, the notch's 1-σ the planner is told (NotchObservation::position_std)
+};
+
+/// What a full-fidelity arm needs besides its work area.
+struct CellArmParams {
+  cellsim::Config cfg;          ///< the cell (geometry, rates, judging); its joint-limit table is used
+  CycleTiming timing;           ///< the timed model the dispatcher plans with (lead and expected cycle)
+  double lead_margin = 0.05;    ///< s, added to the timed model's lead (the blended hover sequence is not the movej)
+  double late_step = 0.25;      ///< s, added to the lead when a hover move was late and the stack is re-planned
+  /// s, the arm is free this long after it arrived at P_start. Planning at the arrival
+  /// itself made about one hover move in ten late (measured with the calibration sweep;
+  /// the cause is not known yet); 0.1 s after it, none in the middle of the work area.
+  double settle = 0.1;
+  /// Back at P_start on another IK branch than the start configuration (a joint more than
+  /// 0.5 rad away: the executor's movejs go to the IK solution nearest the current joints,
+  /// and after picks far from the cell's touchdown they arrive wound), the arm moves back
+  /// to the start joints first (a synchronised joint move at the joint limits).
+  bool rehome = true;
+  ProbeEnd probe_end = ProbeEnd::Fixed;  ///< how the probe ends
+  bool grasp_on_closed = false;          ///< the grasp ends when the gripper reports closed
+  PerceptionErrors perception;           ///< error model of the line arms' perception
+  int stacks_per_box = 5;                ///< a new box after this many stacks
+};
+
+/// One pick of a full-fidelity arm.
+struct CellPick {
+  int stack = -1;
+  bool success = false;
+  std::string failure;  ///< empty on success
+  double u = 0;         ///< m, touchdown position of the notch from the arm's base
+  double lead = 0;      ///< s, t_d asked for
+  int late = 0;         ///< hover moves that were late (re-planned)
+  double plan_time = 0, touchdown_time = 0, picked_time = 0, place_start = 0, placed_time = 0, free_time = 0;
+  std::array<double, kCycleStateCount> state_time{};  ///< s per CycleState
+  double deformation = 0;                             ///< m, at the end of the probe (truth)
+};
+
+/// A LineArm that runs the cell's loop (see the file comment).
+class CellArm : public LineArm {
+ public:
+  /**
+   * @param[in] p     the cell and the options
+   * @param[in] area  the arm's work area (absolute belt coordinates; its base at area.arm_position)
+   * @param[in] speed m/s, the true belt speed
+   * @param[in] index the arm's index on the line
+   * @param[in] seed  seed of the perception errors and the gripper's closing times
+   */
+  CellArm(const CellArmParams& p, const WorkArea& area, double speed, int index, std::uint64_t seed)
+      : p_(p),
+        area_(area),
+        speed_(speed),
+        index_(index),
+        rng_(seed),
+        ik_(ur10_with_tool(p.cfg.tool_length)),
+        params_(cycle_params(p)),
+        judge_(ik_.chain(), p.cfg.tool_length) {
+    validate(p_.timing);
+    const JointVector nominal = (JointVector() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
+    const auto q0 = elbow_up(params_.start_pose, nominal);
+    STACKPICK_CHECK(q0.has_value(), "start_pose", "not reachable by the UR10 with this tool");
+    robot_.emplace(*q0);
+    q_home_ = *q0;
+    exec_.emplace(ik_, executor_params(p.cfg));
+    ex_.robot.tool = ik_.chain().forward(*q0);
+    gripper_.open_time = p.cfg.gripper_open_time;
+    scene_.belt.speed = speed_;
+    scene_.line.stacks = p.cfg.line_stacks;
+    judge_.set_world(scene_, camera_pose(), 0.0, -1, 0.0);
+    new_box(0.0);
+    free_ = t_;
+  }
+
+  const WorkArea& work_area() const noexcept override { return area_; }
+  double free_time() const noexcept override { return free_; }
+  double lead_time(double touchdown_position) const noexcept override {
+    return p_.timing.lead_time + p_.timing.extra_at(touchdown_position - area_.arm_position).approach_extra +
+           p_.lead_margin;
+  }
+  double expected_cycle_time(double touchdown_position) const noexcept override {
+    const MoveTimeSample e = p_.timing.extra_at(touchdown_position - area_.arm_position);
+    return p_.timing.cycle_time() + e.approach_extra + e.transfer_extra + p_.lead_margin;
+  }
+
+  ArmCycle start_cycle(const BeltStack& s, const LineIntercept& plan) override {
+    STACKPICK_CHECK(plan.plan_time >= free_ - 1e-9, "plan.plan_time", "the arm is not free yet");
+    CellPick pick;
+    pick.stack = s.id;
+    stack_ = s;
+    begin_pick(plan.plan_time);
+    double tp = plan.plan_time, lead = plan.touchdown_time - plan.plan_time;
+    for (;;) {
+      pick.lead = lead;
+      pick.u = stack_.position(tp + lead) - area_.arm_position;
+      const Outcome o = run_pick(tp, lead, pick);
+      if (o != Outcome::Late) break;
+      ++pick.late;  // re-plan the same stack with more lead, if it is still in the area
+      tp = t_ + p_.settle;
+      lead = lead_time(stack_.position(tp + lead)) + pick.late * p_.late_step;
+      if (pick.late > 3 || stack_.position(tp + lead) > area_.exit) {
+        pick.failure = "late: the hover move could not reach the touchdown in time";
+        break;
+      }
+    }
+    pick_open_ = false;
+    const double back = t_;  // at P_start
+    if (!fault_.empty()) {
+      // a move outside the pick failed (the recovery lift out of reach): the cycle cannot
+      // go on; the arm moves back to its start joints and starts over with a new box
+      if (pick.failure.empty()) pick.failure = fault_;
+      faults_.push_back(fault_);
+      fault_.clear();
+      rehome(true);
+      new_box(t_);
+    } else if (p_.rehome) {
+      rehome();
+    }
+    if (pick.success) ++in_box_;
+    if ((in_box_ >= p_.stacks_per_box || cycle_->state() != CycleState::WaitingForStack))
+      new_box(t_);  // the next box is in place (docs/line.md "Boxes"); the new cycle starts at P_start
+    pick.free_time = t_ + p_.settle;
+    free_ = pick.free_time;
+    ArmCycle c;
+    c.arm = index_;
+    c.stack = s.id;
+    c.plan_time = pick.plan_time;
+    c.touchdown_time = pick.touchdown_time;
+    c.touchdown_position = stack_.position(pick.touchdown_time);
+    c.picked_time = pick.success ? pick.picked_time : back;
+    c.place_start = pick.success ? pick.place_start : back;
+    c.placed_time = pick.success ? pick.placed_time : back;
+    c.free_time = pick.free_time;
+    c.grasp_time = pick.state_time[static_cast<std::size_t>(CycleState::Grasping)];
+    c.packed = pick.success;
+    picks_.push_back(pick);
+    return c;
+  }
+
+  const std::vector<CellPick>& picks() const noexcept { return picks_; }  ///< every pick so far
+  const cellsim::JudgeStats& judge_stats() const noexcept { return judge_.stats(); }  ///< the physics judge
+  const std::vector<std::string>& findings() const noexcept { return findings_; }  ///< its findings
+  long steps() const noexcept { return steps_; }  ///< loop iterations so far
+  int rehomes() const noexcept { return rehomes_; }  ///< moves back to the start joints (CellArmParams::rehome)
+  /// The moves outside a pick that failed (each ended the cycle: the arm moved back to its
+  /// start joints and started over with a new box).
+  const std::vector<std::string>& faults() const noexcept { return faults_; }
+
+ private:
+  enum class Outcome { Done, Late, Failed };
+
+  /// The move back to the start joints (CellArmParams::rehome): synchronised trapezoid at
+  /// the joint speed limits and Config::fast_joint_acceleration, sampled at the servo rate,
+  /// judged as a free-space move; the executor then starts again from the measured joints.
+  void rehome(bool always = false) {
+    const JointVector q_a = robot_->read().q;
+    const JointVector dq = q_home_ - q_a;
+    if (!always && dq.cwiseAbs().maxCoeff() <= 0.5) return;
+    const auto& vmax = ik_.chain().limits().max_velocity;
+    const double acc = p_.cfg.fast_joint_acceleration;
+    double T = 0;
+    for (int i = 0; i < 6; ++i) {  // the slowest joint's trapezoid (or triangle) sets the time
+      const double d = std::abs(dq(i)), v = vmax(i);
+      T = std::max(T, d > v * v / acc ? d / v + v / acc : 2 * std::sqrt(d / acc));
+    }
+    // a normalised profile: accelerate for a quarter of T, cruise, decelerate for a
+    // quarter; with T = 4/3 of the slowest joint's minimum time no joint exceeds its speed
+    // limit or 3/4 of the acceleration limit
+    T *= 4.0 / 3.0;
+    const double ta = T / 4, vn = 1.0 / (T - ta);
+    auto s2 = [&](double tau) {
+      if (tau <= ta) return 0.5 * vn / ta * tau * tau;
+      if (tau >= T - ta) return 1.0 - 0.5 * vn / ta * (T - tau) * (T - tau);
+      return vn * (tau - ta / 2);
+    };
+    const double dt = 1.0 / p_.cfg.servo_rate, t0 = t_;
+    for (double tau = dt; tau < T + dt / 2; tau += dt) {
+      JointCommandd c;
+      c.time = t0 + std::min(tau, T);
+      c.q = q_a + s2(std::min(tau, T)) * dq;
+      c.hold = false;
+      robot_->send(c);
+      t_ = c.time;
+      robot_->advance(t_);
+      note(judge_.sample(t_, robot_->read().q, CycleState::WaitingForStack), CycleState::WaitingForStack, t_);
+    }
+    note(judge_.flush(), CycleState::WaitingForStack, t_);
+    ++rehomes_;
+    exec_.emplace(ik_, executor_params(p_.cfg));
+    ex_ = ExecutorOutputd{};
+    ex_.robot.tool = ik_.chain().forward(robot_->read().q);
+    ex_.robot.completed_command = started_;
+    judged_ = started_;
+  }
+
+  // ---------------------------------------------------------------------------
+  // Composition: the cell's joint-limit table (as CellRun::cycle_params / executor_params
+  // compose it from the Config for Timing::Fast)
+  static UrInverseKinematics<double> ur10_with_tool(double tool_length) {
+    SerialChain<6, double> chain = ur10<double>();
+    Posed flange_T_tool = Posed::Identity();
+    flange_T_tool.translation() = Eigen::Vector3d(0, 0, tool_length);
+    chain.set_tool(flange_T_tool);
+    UrInverseKinematics<double> ik(chain);
+    ik.set_tool(flange_T_tool);
+    return ik;
+  }
+
+  static CycleParamsd cycle_params(const CellArmParams& a) {
+    const cellsim::Config& cfg = a.cfg;
+    CycleParamsd p;
+    p.box.fit_tolerance = cfg.box_fit_tolerance;
+    p.intercept.lead_time = cfg.fast_lead_time;
+    p.intercept.hover_speed = cfg.fast_hover_speed;
+    p.intercept.min_move_time = cfg.fast_hover_min_time;
+    p.intercept.down_time = cfg.fast_down_time;
+    p.place_speed = cfg.fast_place_speed;
+    p.zigzag.distance = zigzag_clear_distance(p.place.grasp_depth, cfg.fast_zigzag_margin);
+    if (cfg.fast_start_position.size() == 3)
+      p.start_pose.translation() =
+          Eigen::Vector3d(cfg.fast_start_position[0], cfg.fast_start_position[1], cfg.fast_start_position[2]);
+    if (cfg.fast_blend) {
+      p.lift_blend_radius = cfg.fast_blend_lift_radius;
+      p.box_blend_radius = cfg.fast_blend_box_radius;
+      p.hover_blend_radius = cfg.fast_blend_hover_radius;
+    }
+    // the line, not the arm, decides what a failed pick costs: never Fault on failures
+    p.max_consecutive_failures = 1000000;
+    p.probe_end = a.probe_end;
+    p.grasp_on_closed = a.grasp_on_closed;
+    return p;
+  }
+
+  static ExecutorParamsd executor_params(const cellsim::Config& cfg) {
+    ExecutorParamsd e;
+    e.control_period = 1.0 / cfg.servo_rate;
+    e.event_aligned = true;
+    e.transfer.joint_acceleration = cfg.fast_joint_acceleration;
+    e.transfer.via_radius = cfg.via_radius;
+    e.timing = TransferTiming::JointLimits;
+    e.joint_space_transfers = cfg.fast_joint_space;
+    e.transfer.cartesian.linear_acceleration = cfg.fast_linear_acceleration;
+    return e;
+  }
+
+  /// The elbow-up IK solution of @p goal nearest to @p nominal (the cell's start, CellRun::elbow_up).
+  std::optional<JointVector> elbow_up(const Posed& goal, const JointVector& nominal) const {
+    const auto sol = ik_.solve_near(goal, nominal, nominal(5));
+    const UrCollisionModel model(ik_.chain());
+    std::optional<JointVector> best;
+    double best_d = 1e9;
+    for (int k = 0; k < sol.count; ++k) {
+      const JointVector& q = sol.q[static_cast<std::size_t>(k)];
+      std::array<Posed, 7> F;
+      model.dh_frames(q, F);
+      const Eigen::Vector3d e = F[2].translation() - F[1].translation();
+      const Eigen::Vector3d u = F[3].translation() - F[1].translation();
+      const Eigen::Vector3d e_perp = e - e.dot(u) / u.squaredNorm() * u;
+      const double d = (q - nominal).norm();
+      if (e_perp.z() > 0 && d < best_d) {
+        best = q;
+        best_d = d;
+      }
+    }
+    return best ? best : ik_.nearest(goal, nominal);
+  }
+
+  /// The ceiling camera of the reference cell (docs/cell-model.md: optical centre at
+  /// (0.80, 0, 1.0) m), an obstacle of the judge's cell.
+  static Posed camera_pose() {
+    Posed T = Posed::Identity();
+    T.linear() << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+    T.translation() << 0.80, 0.0, 1.0;
+    return T;
+  }
+
+  // ---------------------------------------------------------------------------
+  // World of the arm's frame: the true notch of stack_ at y = s(t) − base
+  double truth_thickness() const {
+    return scene_.line.envelopes_per_stack * scene_.line.envelope_thickness;
+  }
+  double notch_y(double t) const { return stack_.position(t) - area_.arm_position; }
+  double notch_x() const {
+    return scene_.line.center_x - scene_.line.envelope_width / 2 - scene_.line.l_notch / 2;
+  }
+  double line_near_x() const { return scene_.line.center_x - scene_.line.envelope_width / 2; }
+
+  /// The judge's world for the pick of stack_: the line of Config::line_stacks stacks with
+  /// the target as stack 0 (downstream end), as the cell simulation lays out each pick.
+  void begin_pick(double t) {
+    note(judge_.flush(), CycleState::WaitingForStack, t);
+    const auto& L = scene_.line;
+    // notch_y(t) = leading_y + v t − N e + e / 2 (sim/scene.hpp, the notch mid-plane)
+    scene_.line.leading_y = notch_y(0.0) + L.envelopes_per_stack * L.envelope_thickness - L.envelope_thickness / 2;
+    scene_.line.variation_seed = rng_();
+    judge_.set_world(scene_, camera_pose(), true_filled_, 0, truth_thickness());
+    judge_.new_attempt();
+    pending_.clear();
+    judge_failure_.clear();
+    pick_open_ = true;
+    contact_.set_face(notch_y(t) - L.envelope_thickness / 2, t, speed_);
+  }
+
+  /// A new, empty box (the indexing box conveyor of docs/line.md) and a new cycle for it.
+  void new_box(double t) {
+    cycle_.emplace(params_);
+    in_box_ = 0;
+    true_filled_ = 0;
+    t_ = std::max(t_, t);
+    // Idle → MovingToStart → WaitingForStack at P_start
+    for (int k = 0; k < 100000 && cycle_->state() != CycleState::WaitingForStack; ++k) {
+      step(PerceptionInputd{}, 0.0);
+      if (cycle_->state() == CycleState::Fault) break;
+    }
+    note(judge_.flush(), CycleState::WaitingForStack, t_);
+    judge_.set_world(scene_, camera_pose(), 0.0, -1, 0.0);
+  }
+
+  PerceptionInputd perceive(double t) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    const auto& e = p_.perception;
+    PerceptionInputd in;
+    NotchObservationd obs;
+    obs.position = Eigen::Vector3d(notch_x() + e.notch_std * n(rng_), notch_y(t) + e.notch_std * n(rng_),
+                                   scene_.line.envelope_height);
+    obs.time = t;
+    obs.position_std = e.reported_std;
+    ConveyorEstimated conv;
+    conv.velocity = Eigen::Vector3d(0, speed_ * (1 + e.speed_rel_std * n(rng_)), 0);
+    conv.velocity_std = e.speed_rel_std * speed_;
+    in.notch = obs;
+    in.conveyor = conv;
+    in.stack_thickness = truth_thickness() + e.thickness_std * n(rng_);
+    return in;
+  }
+
+  /// Runs one planned pick from @p tp with t_d = @p lead until the arm is back at P_start.
+  Outcome run_pick(double tp, double lead, CellPick& pick) {
+    t_ = std::max(t_, tp);
+    const PerceptionInputd seen = perceive(t_);
+    t_state_ = t_;
+    bool offered = false;
+    Outcome outcome = Outcome::Failed;
+    pick.success = false;
+    pick.failure.clear();
+    for (long guard = 0; guard < 2000000 && fault_.empty(); ++guard) {
+      const CycleState before = cycle_->state();
+      const CycleOutputd out = step(offered ? PerceptionInputd{} : seen, offered ? 0.0 : lead, &pick);
+      if (!offered) {
+        offered = true;
+        if (out.event != CycleEvent::Planned) {
+          pick.failure = std::string("no plan: ") + to_string(out.event) + ", " + to_string(out.intercept);
+          pick.plan_time = pick.touchdown_time = t_;
+          t_ += 0.2;  // the cell's retry interval: the arm waits a little before the next offer
+          return Outcome::Failed;
+        }
+        pick.plan_time = t_;
+        pick.touchdown_time = cycle_->intercept_plan().t1;
+      }
+      if (out.event == CycleEvent::Late) outcome = Outcome::Late;
+      if (out.event == CycleEvent::StackPlaced) {
+        pick.placed_time = t_;
+        true_filled_ += cycle_->box_fill().packed_length(truth_thickness());
+        note(judge_.flush(), before, t_);
+        judge_.set_world(scene_, camera_pose(), true_filled_, 0, truth_thickness());
+      }
+      if (out.event == CycleEvent::PickFailed || out.event == CycleEvent::NoContact) {
+        if (pick.failure.empty()) pick.failure = to_string(out.event);
+      }
+      if (before != out.state) {
+        if (before == CycleState::Lifting) pick.picked_time = t_;
+        if (out.state == CycleState::MovingToPlace) pick.place_start = t_;
+        if (out.state == CycleState::WaitingForStack || out.state == CycleState::Finished ||
+            out.state == CycleState::Fault) {
+          if (out.state == CycleState::Fault && pick.failure.empty()) pick.failure = "cycle fault";
+          break;
+        }
+      }
+    }
+    if (!fault_.empty() && pick.failure.empty()) pick.failure = fault_;
+    if (outcome == Outcome::Late) return Outcome::Late;
+    if (pick.failure.empty() && !judge_failure_.empty()) pick.failure = judge_failure_;
+    pick.success = pick.failure.empty() && pick.placed_time > 0;
+    if (!pick.success && pick.failure.empty()) pick.failure = "not placed";
+    return pick.success ? Outcome::Done : Outcome::Failed;
+  }
+
+  /// One iteration of the cell's loop (cell_run.hpp): read, judge, cycle, executor, send,
+  /// then the time steps to the executor's next sample or event.
+  CycleOutputd step(const PerceptionInputd& perception, double lead, CellPick* pick = nullptr) {
+    ++steps_;
+    robot_->advance(t_);
+    gripper_.advance(t_);
+    const JointStated js = robot_->read();
+    const Eigen::Vector3d tcp = ik_.chain().forward(js.q).translation();
+    note(judge_.sample(t_, js.q, state_), state_, t_);
+    RobotStated robot = ex_.robot;
+    if (robot.completed_command != 0 && robot.completed_command == started_ && judged_ != started_) {
+      judged_ = started_;
+      note(judge_.flush(), state_, t_);
+      std::string failure = pick ? judge(state_, tcp, *pick) : std::string();
+      if (failure.empty() && p_.cfg.physics_verdict && traits(state_).in_pick && !pending_.empty())
+        failure = pending_;
+      pending_.clear();
+      if (!failure.empty() && traits(state_).in_pick) {
+        robot.failed_command = started_;
+        if (pick && pick->failure.empty()) pick->failure = failure;
+      }
+    }
+    if (ex_.failure != ExecutionFailure::None && ex_.robot.failed_command == started_ && judged_ != started_) {
+      judged_ = started_;
+      const std::string why = std::string("motion: ") + to_string(ex_.failure) + " in state " + to_string(state_);
+      if (!traits(state_).in_pick) fault_ = why;  // the cycle cannot recover outside a pick
+      if (pick && pick->failure.empty()) pick->failure = why;
+    }
+    robot.gripper_closed = gripper_.read().closed;
+    robot.probe_deformation = contact_.deformation(t_, tcp);
+    CycleInputd in{t_, perception, robot};
+    in.lead_time = lead;
+    CycleOutputd out = cycle_->step(in);
+    if (out.state != state_) {
+      if (pick) pick->state_time[static_cast<std::size_t>(state_)] += t_ - t_state_;
+      if (out.state == CycleState::Lifting) closed_at_lift_ = gripper_.read().closed;
+      state_ = out.state;
+      t_state_ = t_;
+    }
+    const bool new_command = out.command.id != started_;
+    if (new_command && out.command.gripper == GripperAction::Close) {
+      std::uniform_real_distribution<double> u(p_.cfg.gripper_close_min, p_.cfg.gripper_close_max);
+      gripper_.close_time = u(rng_);
+    }
+    if (p_.cfg.descent == DescentMode::BeltSynchronised) synchronise_descent(out, cycle_->intercept_plan());
+    const std::uint32_t prev_completed = ex_.robot.completed_command, prev_failed = ex_.robot.failed_command;
+    ex_ = exec_->step(ExecutorInputd{t_, js, gripper_.read()}, out);
+    robot_->send(ex_.command);
+    gripper_.command(ex_.gripper);
+    if (new_command) started_ = out.command.id;
+    double t_next = ex_.next_time;
+    if (!(t_next > t_) && !new_command && ex_.robot.completed_command == prev_completed &&
+        ex_.robot.failed_command == prev_failed)
+      t_next = t_ + exec_->params().control_period;
+    t_ = std::max(t_, t_next);
+    return out;
+  }
+
+  /// The geometric judge of cell_run.hpp (docs/cell-sim.md "Judging a pick") for the
+  /// command of @p st that just completed, from the true notch.
+  std::string judge(CycleState st, const Eigen::Vector3d& tcp, CellPick& pick) {
+    const auto& c = p_.cfg;
+    char buf[160];
+    if (st == CycleState::Descending) {
+      const double gap = (notch_y(t_) - scene_.line.envelope_thickness / 2) - tcp.y();
+      const double into = tcp.x() - line_near_x();
+      if (gap < 0) {
+        std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face", -1e3 * gap);
+        return buf;
+      }
+      if (into > c.max_into_line) {
+        std::snprintf(buf, sizeof buf, "notch probing: jaw edge %.1f mm over the line (lands on envelopes)",
+                      1e3 * into);
+        return buf;
+      }
+      if (into < -(scene_.line.l_notch - c.min_notch_overlap)) {
+        std::snprintf(buf, sizeof buf, "notch probing: jaw edge only %.1f mm into the protrusion",
+                      1e3 * (scene_.line.l_notch + into));
+        return buf;
+      }
+    }
+    if (st == CycleState::Probing) {
+      pick.deformation = tcp.y() - (notch_y(t_) - scene_.line.envelope_thickness / 2);
+      if (pick.deformation < c.min_deformation || pick.deformation > c.max_deformation) {
+        std::snprintf(buf, sizeof buf, "notch probing: deformation %.1f mm outside [%.1f, %.1f] mm",
+                      1e3 * pick.deformation, 1e3 * c.min_deformation, 1e3 * c.max_deformation);
+        return buf;
+      }
+    }
+    if (st == CycleState::Lifting && !closed_at_lift_)
+      return "stack pickup: the gripper had not reached full force when the lift began";
+    return {};
+  }
+
+  /// The belt-synchronised descent (CellRun::synchronise_descent): the hover point v̂·t_down
+  /// upstream, so the line to the touchdown travels with the notch.
+  static void synchronise_descent(CycleOutputd& out, const InterceptPland& plan) {
+    if (out.chain.count < 2 || out.chain.moves[0].state != CycleState::MovingToHover ||
+        out.chain.moves[1].state != CycleState::Descending || plan.status != InterceptStatus::Ok)
+      return;
+    const Eigen::Vector3d shift = plan.belt_speed * plan.down_move.duration * plan.world_R_A.col(1);
+    out.chain.moves[0].goal.translation() -= shift;
+    if (out.command.type != CommandType::MoveLinear || out.command.chain_id != out.chain.id) return;
+    if (out.state == CycleState::MovingToHover) out.command.move.end.translation() -= shift;
+    if (out.state == CycleState::Descending) out.command.move.start.translation() -= shift;
+  }
+
+  void note(const std::string& finding, CycleState st, double t) {
+    if (finding.empty()) return;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "arm %d, t = %.3f s, %s: ", index_, t, to_string(st));
+    if (findings_.size() < 200) findings_.push_back(buf + finding);
+    if (pending_.empty()) pending_ = finding;
+    // a collision or a slip fails the pick even after the release (CellRun::finish_attempt)
+    if (p_.cfg.physics_verdict && pick_open_ && judge_failure_.empty()) judge_failure_ = finding;
+  }
+
+  CellArmParams p_;
+  WorkArea area_;
+  double speed_;
+  int index_;
+  std::mt19937_64 rng_;
+  UrInverseKinematics<double> ik_;
+  CycleParamsd params_;
+  std::optional<MotionExecutord> exec_;
+  cellsim::PhysicsJudge judge_;
+  CellScene scene_;
+  std::optional<SimulatedRobotd> robot_;
+  SimulatedGripperd gripper_;
+  SimulatedNotchContactd contact_;
+  std::optional<PickCycled> cycle_;
+  ExecutorOutputd ex_;
+  BeltStack stack_;
+  CycleState state_ = CycleState::Idle;
+  std::uint32_t started_ = 0, judged_ = 0;
+  double t_ = 0, t_state_ = 0, free_ = 0, true_filled_ = 0;
+  int in_box_ = 0;
+  bool closed_at_lift_ = false, pick_open_ = false;
+  std::string pending_, judge_failure_, fault_;
+  std::vector<std::string> findings_, faults_;
+  std::vector<CellPick> picks_;
+  long steps_ = 0;
+  int rehomes_ = 0;
+  JointVector q_home_ = JointVector::Zero();
+};
+
+}  // namespace linesim

@@ -18,3 +18,11 @@ add_test(NAME "example: stackpick-line-sim (10 min, 4 arms)"
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-line-sim> -DOUT=${_scratch}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_line_sim.cmake)
 set_tests_properties("example: stackpick-line-sim (10 min, 4 arms)" PROPERTIES LABELS example TIMEOUT 300)
+
+# Full fidelity against the timed model fitted to it: 3 arms at 0.024 m/s (fewer than the
+# line needs, so the packed count depends on the cycle times), 15 simulated minutes.
+add_test(NAME "example: stackpick-line-sim full fidelity and timed agree within 2 %"
+  COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-line-sim> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/agreement
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_line_agreement.cmake)
+set_tests_properties("example: stackpick-line-sim full fidelity and timed agree within 2 %" PROPERTIES LABELS example
+                     TIMEOUT 600)

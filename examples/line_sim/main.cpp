@@ -372,6 +372,68 @@ struct Calibration {
   double wall_s = 0;
 };
 
+/// The timed model from full-fidelity picks @p picks (touchdown u relative to their arm's
+/// base): the phases' mean durations, and by u the lead that reached the touchdown in time
+/// and what the whole cycle took beyond the phase means (the transfer extra). @p lead0:
+/// the constant part of the lead (s).
+CycleTiming fit_timing(const Options& o, const CycleTiming& base, const std::vector<linesim::CellPick>& picks,
+                       int& failed, double lead0) {
+  CycleTiming t = base;
+  t.lead_time = lead0;
+  std::array<double, kCycleStateCount> mean{};
+  int n = 0;
+  for (const auto& p : picks) {
+    if (!p.success) {
+      ++failed;
+      continue;
+    }
+    for (std::size_t k = 0; k < kCycleStateCount; ++k) mean[k] += p.state_time[k];
+    ++n;
+  }
+  STACKPICK_CHECK(n >= 3, "calibration",
+                  "fewer than 3 full-fidelity picks succeeded");
+  for (auto& m : mean) m /= n;
+  auto at = [&](CycleState st) { return mean[static_cast<std::size_t>(st)]; };
+  t.probe = at(CycleState::Probing);
+  t.slice = at(CycleState::Slicing);
+  t.move_down = at(CycleState::MovingDown);
+  t.slide = at(CycleState::SlidingNotch);
+  t.grasp = at(CycleState::Grasping);
+  if (o.grasp == "event") t.grasp_timing = GraspTiming::OnEvent;
+  t.lift = at(CycleState::Lifting);
+  t.to_box = at(CycleState::MovingToPrePlace);
+  t.into_box = at(CycleState::MovingToPlace);
+  t.release = at(CycleState::Releasing);
+  t.zigzag = at(CycleState::ZigzagRetract);
+  t.out_of_box = at(CycleState::LeavingBox);
+  t.to_start = at(CycleState::MovingToStart);
+  // Per pick (by touchdown position u): the lead that reached the touchdown in time
+  // (re-planned with more lead where the hover move was late), and what the whole cycle
+  // took beyond the phase means and that lead (the transfer extra).
+  struct Sample {
+    double u, lead, cycle;
+  };
+  std::vector<Sample> smp;
+  for (const auto& p : picks)
+    if (p.success) smp.push_back({p.u, p.touchdown_time - p.plan_time, p.free_time - p.plan_time});
+  std::sort(smp.begin(), smp.end(), [](const Sample& a, const Sample& b) { return a.u < b.u; });
+  std::vector<MoveTimeSample> extra;
+  for (std::size_t j = 0; j < smp.size(); ++j) {
+    if (!extra.empty() && smp[j].u <= extra.back().u + 1e-6) continue;
+    // the lead at u_j: the largest of it and its neighbours', so that the interpolated lead
+    // between two samples is never shorter than what either needed
+    double lead = smp[j].lead;
+    if (j > 0) lead = std::max(lead, smp[j - 1].lead);
+    if (j + 1 < smp.size()) lead = std::max(lead, smp[j + 1].lead);
+    const double approach = lead - t.lead_time;
+    const double residual = smp[j].cycle - (t.cycle_time() + smp[j].lead - t.lead_time);
+    extra.push_back({smp[j].u, approach, residual});
+  }
+  t.move_extra = extra;
+  validate(t);
+  return t;
+}
+
 Calibration calibrate(const Options& o, double speed) {
   const auto t0 = std::chrono::steady_clock::now();
   const Layout layout = make_layout(o, make_timing(o), speed, 1);
@@ -404,60 +466,7 @@ Calibration calibrate(const Options& o, double speed) {
     }
   }
   c.picks = arm.picks();
-  CycleTiming t = base;
-  t.lead_time = base.lead_time + linesim::CellArmParams{}.lead_margin;
-  std::array<double, kCycleStateCount> mean{};
-  int n = 0;
-  for (const auto& p : c.picks) {
-    if (!p.success) {
-      ++c.failed;
-      continue;
-    }
-    for (std::size_t k = 0; k < kCycleStateCount; ++k) mean[k] += p.state_time[k];
-    ++n;
-  }
-  STACKPICK_CHECK(n >= 3, "calibration",
-                  "fewer than 3 full-fidelity picks succeeded");
-  for (auto& m : mean) m /= n;
-  auto at = [&](CycleState st) { return mean[static_cast<std::size_t>(st)]; };
-  t.probe = at(CycleState::Probing);
-  t.slice = at(CycleState::Slicing);
-  t.move_down = at(CycleState::MovingDown);
-  t.slide = at(CycleState::SlidingNotch);
-  t.grasp = at(CycleState::Grasping);
-  if (o.grasp == "event") t.grasp_timing = GraspTiming::OnEvent;
-  t.lift = at(CycleState::Lifting);
-  t.to_box = at(CycleState::MovingToPrePlace);
-  t.into_box = at(CycleState::MovingToPlace);
-  t.release = at(CycleState::Releasing);
-  t.zigzag = at(CycleState::ZigzagRetract);
-  t.out_of_box = at(CycleState::LeavingBox);
-  t.to_start = at(CycleState::MovingToStart);
-  // Per pick (by touchdown position u): the lead that reached the touchdown in time
-  // (re-planned with more lead where the hover move was late), and what the whole cycle
-  // took beyond the phase means and that lead (the transfer extra).
-  struct Sample {
-    double u, lead, cycle;
-  };
-  std::vector<Sample> smp;
-  for (const auto& p : c.picks)
-    if (p.success) smp.push_back({p.u, p.touchdown_time - p.plan_time, p.free_time - p.plan_time});
-  std::sort(smp.begin(), smp.end(), [](const Sample& a, const Sample& b) { return a.u < b.u; });
-  std::vector<MoveTimeSample> extra;
-  for (std::size_t j = 0; j < smp.size(); ++j) {
-    if (!extra.empty() && smp[j].u <= extra.back().u + 1e-6) continue;
-    // the lead at u_j: the largest of it and its neighbours', so that the interpolated lead
-    // between two samples is never shorter than what either needed
-    double lead = smp[j].lead;
-    if (j > 0) lead = std::max(lead, smp[j - 1].lead);
-    if (j + 1 < smp.size()) lead = std::max(lead, smp[j + 1].lead);
-    const double approach = lead - t.lead_time;
-    const double residual = smp[j].cycle - (t.cycle_time() + smp[j].lead - t.lead_time);
-    extra.push_back({smp[j].u, approach, residual});
-  }
-  t.move_extra = extra;
-  validate(t);
-  c.timing = t;
+  c.timing = fit_timing(o, base, c.picks, c.failed, base.lead_time + ap.lead_margin);
   c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return c;
 }
@@ -838,6 +847,29 @@ int main(int argc, char** argv) {
         md << calibration_markdown(*cal);
         report["calibration"] = calibration_json(*cal);
       }
+      // The timed model of --fidelity both / --calibrated: fitted to a full-fidelity line
+      // on another window (seed + 1000: other perception errors, gripper times and arm
+      // paths), the same arms, speed and policy, so that it sees the line's mix of touchdown
+      // positions and the moves back to the start joints it causes.
+      std::optional<CycleTiming> line_timing;
+      if (cal && (o.fidelity == "both" || o.calibrated)) {
+        std::fprintf(stderr, "[calibration] a full-fidelity line on another window ...\n");
+        Options oc = o;
+        oc.seed = o.seed + 1000;
+        oc.physics_verdict = "off";
+        FullStats st;
+        run_line(oc, o.speed, o.arms, [](int, int) {}, true, &cal->timing, &st);
+        int failed = 0;
+        line_timing = fit_timing(o, cal->timing, st.picks_list, failed, cal->timing.lead_time);
+        char b[256];
+        std::snprintf(b, sizeof b,
+                      "Timed model fitted to %d full-fidelity picks of a line on another window (seed %llu): cycle "
+                      "%.2f s at the mean phases.\n\n",
+                      st.picks - failed, static_cast<unsigned long long>(oc.seed), line_timing->cycle_time());
+        md << b;
+        report["calibration"]["line_fit"] = {{"seed", oc.seed}, {"picks", st.picks - failed},
+                                             {"cycle_time", line_timing->cycle_time()}};
+      }
       json runs = json::array();
       std::optional<RunResult> full_r, timed_r;
       if (o.fidelity != "timed") {
@@ -851,11 +883,12 @@ int main(int argc, char** argv) {
         write_plots(*full_r, out);
       }
       if (o.fidelity != "full") {
-        timed_r = run_line(o, o.speed, o.arms, progress, false, cal ? &cal->timing : nullptr);
+        timed_r = run_line(o, o.speed, o.arms, progress, false, line_timing ? &*line_timing : nullptr);
         json j = run_json(*timed_r);
-        j["fidelity"] = cal ? "timed_calibrated" : "timed";
+        j["fidelity"] = line_timing ? "timed_calibrated" : "timed";
         runs.push_back(j);
-        md << "# Timed" << (cal ? " (calibrated from full fidelity)" : "") << "\n\n" << run_markdown(*timed_r);
+        md << "# Timed" << (line_timing ? " (calibrated from full fidelity)" : "") << "\n\n"
+           << run_markdown(*timed_r);
         if (!full_r) write_plots(*timed_r, out);
       }
       report["runs"] = runs;

@@ -440,3 +440,44 @@ TEST_CASE("property: random gaps, arms and policies, every stack resolved exactl
                                       n * static_cast<int>(span / (t.cycle_time() - 0.5)));
   }
 }
+
+namespace {
+// A timed arm whose every other pick fails (an arm that reports its cycles' outcome, as
+// the full-fidelity arm of stackpick-line-sim does).
+class FlakyArm : public TimedArm {
+ public:
+  using TimedArm::TimedArm;
+  ArmCycle start_cycle(const BeltStack& s, const LineIntercept& plan) override {
+    ArmCycle c = TimedArm::start_cycle(s, plan);
+    c.packed = (n_++ % 2) == 0;
+    return c;
+  }
+
+ private:
+  int n_ = 0;
+};
+}  // namespace
+
+TEST_CASE("a failed pick is booked once, as skipped (pick_failed), at its placed time", "[line]") {
+  const double v = 0.1;
+  std::vector<std::unique_ptr<LineArm>> arms;
+  arms.push_back(std::make_unique<FlakyArm>(area(0, 0, 1, v), bare_timing(3)));
+  PackingLine line(std::move(arms), std::make_unique<FirstReachableDispatch>());
+  for (int k = 0; k < 4; ++k) line.detect(-0.4 * k, 0.0, belt(v));
+  line.finish();
+  const StackCounts c = line.counts();
+  CHECK(c.supplied == 4);
+  CHECK(c.packed == 2);
+  CHECK(c.failed == 2);
+  CHECK(c.skipped == 2);
+  CHECK(c.packed + c.missed() == c.supplied);
+  for (const auto& s : line.queue().stacks()) {
+    if (s.fate != StackFate::Skipped) continue;
+    CHECK(s.skip_reason == SkipReason::PickFailed);
+    CHECK(std::string(to_string(s.skip_reason)) == "pick_failed");
+    CHECK(s.arm == 0);
+  }
+  BeltQueue q;
+  q.add(0.0, 0.0, belt(v));
+  CHECK_THROWS_AS(q.fail(0, 1.0), InvalidArgument);  // only an assigned stack can fail its pick
+}

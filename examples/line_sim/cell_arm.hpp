@@ -52,18 +52,19 @@ using JointVector = Eigen::Matrix<double, 6, 1>;
 /// Table 6.2 judged by geometry: notch error 0.58–0.62 mm, velocity error 0.11–0.28 %,
 /// stack-length error 0.1 mm), drawn per pick as zero-mean Gaussians.
 struct PerceptionErrors {
-  double notch_std = 0.00042;      ///< m per horizontal axis (an RMS horizontal error of 0.6 mm)
-  double speed_rel_std = 0.002;    ///< relative belt speed error
-  double thickness_std = 0.0001;   ///< m, stack length error
-  double reported_std = 0.001;     ///< m, the notch's 1-σ the planner is told (NotchObservation::position_std)
+  double notch_std = 0.00042;     ///< m per horizontal axis (an RMS horizontal error of 0.6 mm)
+  double speed_rel_std = 0.002;   ///< relative belt speed error
+  double thickness_std = 0.0001;  ///< m, stack length error
+  double reported_std = 0.001;  ///< m, the notch's 1-σ the planner is told (NotchObservation::position_std)
 };
 
 /// What a full-fidelity arm needs besides its work area.
 struct CellArmParams {
-  cellsim::Config cfg;          ///< the cell (geometry, rates, judging); its joint-limit table is used
-  CycleTiming timing;           ///< the timed model the dispatcher plans with (lead and expected cycle)
-  double lead_margin = 0.05;    ///< s, added to the timed model's lead (the blended hover sequence is not the movej)
-  double late_step = 0.25;      ///< s, added to the lead when a hover move was late and the stack is re-planned
+  cellsim::Config cfg;  ///< the cell (geometry, rates, judging); its joint-limit table is used
+  CycleTiming timing;   ///< the timed model the dispatcher plans with (lead and expected cycle)
+  double lead_margin =
+      0.05;  ///< s, added to the timed model's lead (the blended hover sequence is not the movej)
+  double late_step = 0.25;  ///< s, added to the lead when a hover move was late and the stack is re-planned
   /// s, the arm is free this long after it arrived at P_start. Planning at the arrival
   /// itself made about one hover move in ten late (measured with the calibration sweep;
   /// the cause is not known yet); 0.1 s after it, none in the middle of the work area.
@@ -192,11 +193,13 @@ class CellArm : public LineArm {
     return c;
   }
 
-  const std::vector<CellPick>& picks() const noexcept { return picks_; }  ///< every pick so far
+  const std::vector<CellPick>& picks() const noexcept { return picks_; }              ///< every pick so far
   const cellsim::JudgeStats& judge_stats() const noexcept { return judge_.stats(); }  ///< the physics judge
-  const std::vector<std::string>& findings() const noexcept { return findings_; }  ///< its findings
+  const std::vector<std::string>& findings() const noexcept { return findings_; }     ///< its findings
   long steps() const noexcept { return steps_; }  ///< loop iterations so far
-  int rehomes() const noexcept { return rehomes_; }  ///< moves back to the start joints (CellArmParams::rehome)
+  int rehomes() const noexcept {
+    return rehomes_;
+  }  ///< moves back to the start joints (CellArmParams::rehome)
   /// The moves outside a pick that failed (each ended the cycle: the arm moved back to its
   /// start joints and started over with a new box).
   const std::vector<std::string>& faults() const noexcept { return faults_; }
@@ -331,9 +334,7 @@ class CellArm : public LineArm {
 
   // ---------------------------------------------------------------------------
   // World of the arm's frame: the true notch of stack_ at y = s(t) − base
-  double truth_thickness() const {
-    return scene_.line.envelopes_per_stack * scene_.line.envelope_thickness;
-  }
+  double truth_thickness() const { return scene_.line.envelopes_per_stack * scene_.line.envelope_thickness; }
   double notch_y(double t) const { return stack_.position(t) - area_.arm_position; }
   double notch_x() const {
     return scene_.line.center_x - scene_.line.envelope_width / 2 - scene_.line.l_notch / 2;
@@ -346,7 +347,8 @@ class CellArm : public LineArm {
     note(judge_.flush(), CycleState::WaitingForStack, t);
     const auto& L = scene_.line;
     // notch_y(t) = leading_y + v t − N e + e / 2 (sim/scene.hpp, the notch mid-plane)
-    scene_.line.leading_y = notch_y(0.0) + L.envelopes_per_stack * L.envelope_thickness - L.envelope_thickness / 2;
+    scene_.line.leading_y =
+        notch_y(0.0) + L.envelopes_per_stack * L.envelope_thickness - L.envelope_thickness / 2;
     scene_.line.variation_seed = rng_();
     judge_.set_world(scene_, camera_pose(), true_filled_, 0, truth_thickness());
     judge_.new_attempt();
@@ -462,9 +464,11 @@ class CellArm : public LineArm {
         if (pick && pick->failure.empty()) pick->failure = failure;
       }
     }
-    if (ex_.failure != ExecutionFailure::None && ex_.robot.failed_command == started_ && judged_ != started_) {
+    if (ex_.failure != ExecutionFailure::None && ex_.robot.failed_command == started_ &&
+        judged_ != started_) {
       judged_ = started_;
-      const std::string why = std::string("motion: ") + to_string(ex_.failure) + " in state " + to_string(state_);
+      const std::string why =
+          std::string("motion: ") + to_string(ex_.failure) + " in state " + to_string(state_);
       if (!traits(state_).in_pick) fault_ = why;  // the cycle cannot recover outside a pick
       if (pick && pick->failure.empty()) pick->failure = why;
     }
@@ -507,7 +511,8 @@ class CellArm : public LineArm {
       const double gap = (notch_y(t_) - scene_.line.envelope_thickness / 2) - tcp.y();
       const double into = tcp.x() - line_near_x();
       if (gap < 0) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face", -1e3 * gap);
+        std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face",
+                      -1e3 * gap);
         return buf;
       }
       if (into > c.max_into_line) {

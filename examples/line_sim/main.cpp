@@ -49,7 +49,7 @@ struct Options {
   std::string reach = "ik";
   std::string move_times = "ik";
   double tool_length = 0.25;
-  std::string fidelity = "full";  // full | timed | both
+  std::string fidelity = "full";           // full | timed | both
   std::string physics_verdict = "config";  // on | off | config (the cell Config's)
   std::string probe = "fixed";             // fixed | contact
   std::string cell_config;                 // a stackpick-cell-sim --config file
@@ -248,7 +248,8 @@ struct FullStats {
   long steps = 0;
   int picks = 0, failed = 0, late = 0;
   int collisions = 0, notch_contacts = 0;
-  double min_clearance = std::numeric_limits<double>::infinity(), grip_margin = std::numeric_limits<double>::infinity();
+  double min_clearance = std::numeric_limits<double>::infinity(),
+         grip_margin = std::numeric_limits<double>::infinity();
   std::vector<std::string> failures;  // the first few, with the arm
   std::vector<std::string> findings;  // the physics judge's first few
   std::vector<std::string> lates;     // the first few re-planned picks
@@ -268,7 +269,8 @@ struct FullStats {
       if (!p.success) {
         ++failed;
         char b[96];
-        std::snprintf(b, sizeof b, "arm %d, stack %d (touchdown u = %+.3f m, %d late): ", k, p.stack, p.u, p.late);
+        std::snprintf(b, sizeof b, "arm %d, stack %d (touchdown u = %+.3f m, %d late): ", k, p.stack, p.u,
+                      p.late);
         if (failures.size() < 12) failures.push_back(b + p.failure);
       }
       picks_list.push_back(p);
@@ -390,8 +392,7 @@ CycleTiming fit_timing(const Options& o, const CycleTiming& base, const std::vec
     for (std::size_t k = 0; k < kCycleStateCount; ++k) mean[k] += p.state_time[k];
     ++n;
   }
-  STACKPICK_CHECK(n >= 3, "calibration",
-                  "fewer than 3 full-fidelity picks succeeded");
+  STACKPICK_CHECK(n >= 3, "calibration", "fewer than 3 full-fidelity picks succeeded");
   for (auto& m : mean) m /= n;
   auto at = [&](CycleState st) { return mean[static_cast<std::size_t>(st)]; };
   t.probe = at(CycleState::Probing);
@@ -488,25 +489,36 @@ json calibration_json(const Calibration& c) {
           {"failed", c.failed},
           {"wall_s", c.wall_s},
           {"timing",
-           {{"lead_time", t.lead_time},   {"probe", t.probe},       {"slice", t.slice},
-            {"move_down", t.move_down},   {"slide", t.slide},       {"grasp", t.grasp},
-            {"lift", t.lift},             {"to_box", t.to_box},     {"into_box", t.into_box},
-            {"release", t.release},       {"zigzag", t.zigzag},     {"out_of_box", t.out_of_box},
-            {"to_start", t.to_start},     {"cycle_time", t.cycle_time()}, {"move_extra", extra}}}};
+           {{"lead_time", t.lead_time},
+            {"probe", t.probe},
+            {"slice", t.slice},
+            {"move_down", t.move_down},
+            {"slide", t.slide},
+            {"grasp", t.grasp},
+            {"lift", t.lift},
+            {"to_box", t.to_box},
+            {"into_box", t.into_box},
+            {"release", t.release},
+            {"zigzag", t.zigzag},
+            {"out_of_box", t.out_of_box},
+            {"to_start", t.to_start},
+            {"cycle_time", t.cycle_time()},
+            {"move_extra", extra}}}};
 }
 
 std::string calibration_markdown(const Calibration& c) {
   const CycleTiming& t = c.timing;
   std::ostringstream m;
   char b[768];
-  std::snprintf(b, sizeof b,
-                "# Calibration of the timed model (full fidelity, one arm, %zu picks over the work area, %d "
-                "failed or late, %.1f s wall)\n\n| phase | lead | probe | slice | move down | slide | grasp | lift | "
-                "to box | into box | release | zig-zag | out | to P_start | cycle |\n|---|---|---|---|---|---|---|"
-                "---|---|---|---|---|---|---|---|\n| s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | "
-                "%.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n\n",
-                c.picks.size(), c.failed, c.wall_s, t.lead_time, t.probe, t.slice, t.move_down, t.slide, t.grasp,
-                t.lift, t.to_box, t.into_box, t.release, t.zigzag, t.out_of_box, t.to_start, t.cycle_time());
+  std::snprintf(
+      b, sizeof b,
+      "# Calibration of the timed model (full fidelity, one arm, %zu picks over the work area, %d "
+      "failed or late, %.1f s wall)\n\n| phase | lead | probe | slice | move down | slide | grasp | lift | "
+      "to box | into box | release | zig-zag | out | to P_start | cycle |\n|---|---|---|---|---|---|---|"
+      "---|---|---|---|---|---|---|---|\n| s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | "
+      "%.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n\n",
+      c.picks.size(), c.failed, c.wall_s, t.lead_time, t.probe, t.slice, t.move_down, t.slide, t.grasp,
+      t.lift, t.to_box, t.into_box, t.release, t.zigzag, t.out_of_box, t.to_start, t.cycle_time());
   m << b << "| touchdown u (m) | lead (s) | cycle (s) | result |\n|---|---|---|---|\n";
   for (const auto& p : c.picks) {
     std::snprintf(b, sizeof b, "| %+.3f | %.2f | %.2f | %s |\n", p.u, p.touchdown_time - p.plan_time,
@@ -518,25 +530,31 @@ std::string calibration_markdown(const Calibration& c) {
 }
 
 json full_json(const FullStats& s) {
-  return {{"servo_steps", s.steps},           {"picks", s.picks},
-          {"failed_picks", s.failed},         {"late_hover_moves", s.late},
-          {"judge_collisions", s.collisions}, {"judge_notch_contacts", s.notch_contacts},
+  return {{"servo_steps", s.steps},
+          {"picks", s.picks},
+          {"failed_picks", s.failed},
+          {"late_hover_moves", s.late},
+          {"judge_collisions", s.collisions},
+          {"judge_notch_contacts", s.notch_contacts},
           {"judge_min_clearance_m", std::isfinite(s.min_clearance) ? s.min_clearance : -1.0},
           {"judge_grip_margin", std::isfinite(s.grip_margin) ? s.grip_margin : -1.0},
-          {"failures", s.failures},           {"findings", s.findings},
-          {"arm_faults", s.faults},           {"rehomes", s.rehomes}};
+          {"failures", s.failures},
+          {"findings", s.findings},
+          {"arm_faults", s.faults},
+          {"rehomes", s.rehomes}};
 }
 
 std::string full_markdown(const FullStats& s) {
   std::ostringstream m;
   char b[512];
-  std::snprintf(b, sizeof b,
-                "Full fidelity: %d picks (%d failed, %d late hover moves re-planned), %ld loop steps; physics "
-                "judge: %d colliding command segments, %d notch contacts, min clearance %.1f mm, lowest grip "
-                "margin %.2f.\n\n",
-                s.picks, s.failed, s.late, s.steps, s.collisions, s.notch_contacts,
-                std::isfinite(s.min_clearance) ? 1e3 * s.min_clearance : -1.0,
-                std::isfinite(s.grip_margin) ? s.grip_margin : -1.0);
+  std::snprintf(
+      b, sizeof b,
+      "Full fidelity: %d picks (%d failed, %d late hover moves re-planned), %ld loop steps; physics "
+      "judge: %d colliding command segments, %d notch contacts, min clearance %.1f mm, lowest grip "
+      "margin %.2f.\n\n",
+      s.picks, s.failed, s.late, s.steps, s.collisions, s.notch_contacts,
+      std::isfinite(s.min_clearance) ? 1e3 * s.min_clearance : -1.0,
+      std::isfinite(s.grip_margin) ? s.grip_margin : -1.0);
   m << b;
   if (!s.failures.empty()) {
     m << "First failed picks:\n\n";
@@ -553,10 +571,11 @@ std::string full_markdown(const FullStats& s) {
     for (const auto& f : s.findings) m << "- " << f << "\n";
     m << "\n";
   }
-  std::snprintf(b, sizeof b,
-                "Moves back to the start joints: %d (arrived at P_start on another IK branch), after a failed "
-                "recovery move: %d.\n\n",
-                s.rehomes, s.faults);
+  std::snprintf(
+      b, sizeof b,
+      "Moves back to the start joints: %d (arrived at P_start on another IK branch), after a failed "
+      "recovery move: %d.\n\n",
+      s.rehomes, s.faults);
   m << b;
   return m.str();
 }
@@ -794,11 +813,13 @@ int main(int argc, char** argv) {
                  "deformation reaches d_def")
       ->check(CLI::IsMember({"fixed", "contact"}))
       ->capture_default_str();
-  app.add_option("--cell-config", o.cell_config, "full fidelity: a stackpick-cell-sim --config file for the cell")
+  app.add_option("--cell-config", o.cell_config,
+                 "full fidelity: a stackpick-cell-sim --config file for the cell")
       ->check(CLI::ExistingFile);
-  app.add_flag("--calibrated", o.calibrated,
-               "timed fidelity: phase durations from a full-fidelity calibration sweep (one arm over its work "
-               "area) instead of the cell simulation's table");
+  app.add_flag(
+      "--calibrated", o.calibrated,
+      "timed fidelity: phase durations from a full-fidelity calibration sweep (one arm over its work "
+      "area) instead of the cell simulation's table");
   app.add_option("--out", out, "output folder (created)")->capture_default_str();
   app.add_flag("--size", size,
                "sizing table: fewest arms packing 100 % for one hour at each thesis speed, and the "
@@ -858,17 +879,19 @@ int main(int argc, char** argv) {
         oc.seed = o.seed + 1000;
         oc.physics_verdict = "off";
         FullStats st;
-        run_line(oc, o.speed, o.arms, [](int, int) {}, true, &cal->timing, &st);
+        run_line(
+            oc, o.speed, o.arms, [](int, int) {}, true, &cal->timing, &st);
         int failed = 0;
         line_timing = fit_timing(o, cal->timing, st.picks_list, failed, cal->timing.lead_time);
         char b[256];
-        std::snprintf(b, sizeof b,
-                      "Timed model fitted to %d full-fidelity picks of a line on another window (seed %llu): cycle "
-                      "%.2f s at the mean phases.\n\n",
-                      st.picks - failed, static_cast<unsigned long long>(oc.seed), line_timing->cycle_time());
+        std::snprintf(
+            b, sizeof b,
+            "Timed model fitted to %d full-fidelity picks of a line on another window (seed %llu): cycle "
+            "%.2f s at the mean phases.\n\n",
+            st.picks - failed, static_cast<unsigned long long>(oc.seed), line_timing->cycle_time());
         md << b;
-        report["calibration"]["line_fit"] = {{"seed", oc.seed}, {"picks", st.picks - failed},
-                                             {"cycle_time", line_timing->cycle_time()}};
+        report["calibration"]["line_fit"] = {
+            {"seed", oc.seed}, {"picks", st.picks - failed}, {"cycle_time", line_timing->cycle_time()}};
       }
       json runs = json::array();
       std::optional<RunResult> full_r, timed_r;
@@ -895,7 +918,8 @@ int main(int argc, char** argv) {
       if (full_r && timed_r) {
         const int a = full_r->counts.packed, b = timed_r->counts.packed;
         const double diff = a > 0 ? std::abs(a - b) / double(a) : (b == 0 ? 0.0 : 1.0);
-        report["agreement"] = {{"packed_full", a},         {"packed_timed", b},
+        report["agreement"] = {{"packed_full", a},
+                               {"packed_timed", b},
                                {"supplied", full_r->counts.supplied},
                                {"packed_fraction_full", double(a) / std::max(1, full_r->counts.supplied)},
                                {"packed_fraction_timed", double(b) / std::max(1, timed_r->counts.supplied)},

@@ -583,7 +583,8 @@ TEST_CASE("the fixed probe lasts (standoff + d_def) / dv wherever the face is", 
   Sim sim(p);
   const ProbeRun r = run_probe(sim, 0.003);
   CHECK(r.after == CycleState::Slicing);
-  const double planned = (sim.cycle.intercept_plan().standoff + p.servo.deformation) / p.servo.probe_extra_speed;
+  const double planned =
+      (sim.cycle.intercept_plan().standoff + p.servo.deformation) / p.servo.probe_extra_speed;
   CHECK_THAT(r.duration, WithinAbs(planned, 0.0021));
 }
 

@@ -142,7 +142,7 @@ class SimulatedGripper : public GripperInterface<Scalar_> {
 template <typename Scalar_>
 class SimulatedNotchContact {
  public:
-  using Scalar = Scalar_;                    ///< float or double
+  using Scalar = Scalar_;                       ///< float or double
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;  ///< m, W
 
   /**

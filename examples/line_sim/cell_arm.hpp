@@ -65,9 +65,8 @@ struct CellArmParams {
   double lead_margin =
       0.05;  ///< s, added to the timed model's lead (the blended hover sequence is not the movej)
   double late_step = 0.25;  ///< s, added to the lead when a hover move was late and the stack is re-planned
-  /// s, the arm is free this long after it arrived at P_start. Planning at the arrival
-  /// itself made about one hover move in ten late (measured with the calibration sweep;
-  /// the cause is not known yet); 0.1 s after it, none in the middle of the work area.
+  /// s, the arm is free this long after it arrived at P_start (ours: a settle time before
+  /// the next plan).
   double settle = 0.1;
   /// Back at P_start on another IK branch than the start configuration (a joint more than
   /// 0.5 rad away: the executor's movejs go to the IK solution nearest the current joints,

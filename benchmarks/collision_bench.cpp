@@ -200,6 +200,11 @@ struct Cycle {
   std::vector<Q> q;
   std::vector<double> t;
   std::unique_ptr<CollisionChecker> checker;
+  // the cycle's moves as the executor plans them: start joints, goal pose, duration
+  std::vector<Q> leg_start;
+  std::vector<Posed> leg_goal;
+  std::vector<double> leg_duration;
+  std::unique_ptr<UrInverseKinematics<double>> planner_ik;
   Cycle() {
     SerialChain<6, double> ur = ur10();
     GripperGeometry gripper;
@@ -258,6 +263,9 @@ struct Cycle {
       const auto qg =
           k == 4 ? std::optional<Q>(elbow_up(goals[k].first, qc)) : ik.nearest(goals[k].first, qc);
       const double T = goals[k].second;
+      leg_start.push_back(qc);
+      leg_goal.push_back(goals[k].first);
+      leg_duration.push_back(T);
       const int n = static_cast<int>(T / 0.002);
       for (int i = 1; i <= n; ++i) {
         const double s = double(i) / n, h = s * s * s * (10 - 15 * s + 6 * s * s);
@@ -266,6 +274,7 @@ struct Cycle {
       }
       qc = *qg;
     }
+    planner_ik = std::make_unique<UrInverseKinematics<double>>(ur);
     const SweptReport r = checker->check_path(q, t);
     if (!r.collision_free)
       std::fprintf(stderr, "collision_bench: the cycle has a contact at t = %.3f s (%s)\n",
@@ -304,6 +313,29 @@ void BM_Ours_CycleEverySample(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_Ours_CycleEverySample)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+// The same cycle's own planning: plan_transfer() (500 Hz IK along each move, joint limits,
+// the joint-space fallback; no collision check) for its seven moves, as the executor plans
+// them. Against BM_Ours_CycleSwept: what checking the whole cycle costs beside planning it.
+void BM_Ours_CyclePlanning(benchmark::State& st) {
+  const Cycle& c = cycle();
+  std::size_t samples = 0;
+  for (auto _ : st) {
+    samples = 0;
+    for (std::size_t k = 0; k < c.leg_goal.size(); ++k) {
+      TransferParamsd p;
+      const TransferPland plan = plan_transfer(*c.planner_ik, c.leg_start[k], c.leg_goal[k],
+                                               c.leg_duration[k], TransferTiming::Duration, p);
+      samples += plan.q.size();
+      benchmark::DoNotOptimize(plan.q.data());
+    }
+  }
+  st.counters["samples"] = static_cast<double>(samples);
+  st.counters["moves"] = static_cast<double>(c.leg_goal.size());
+}
+BENCHMARK(BM_Ours_CyclePlanning)->Unit(benchmark::kMillisecond);
+STACKPICK_BENCH_RATIO("whole cycle, its planning / ours swept check of its trajectory",
+                      "BM_Ours_CyclePlanning", "BM_Ours_CycleSwept");
 
 // Collision-aware transfer planning (plan_transfer() with CheckerObstacleCheck) beside the
 // same plan unchecked, on four cases: 0, a clear line (a far box: one candidate checked);

@@ -31,8 +31,23 @@ struct Config {
   double spawn_jitter = 0.03;  ///< m
   int line_stacks = 3;         ///< complete stacks put on the belt per attempt (the thesis's runs)
   // --- robot -------------------------------------------------------------------
-  double servo_rate = 500.0;       ///< Hz, servo loop and trajectory sampling (UR10 controller rate class)
-  double tool_length = 0.25;       ///< m, flange to the fixed jaw's tip along flange z (ours)
+  double servo_rate = 500.0;  ///< Hz, servo loop and trajectory sampling (UR10 controller rate class)
+  /// m, flange to the fixed jaw's tip along flange z (collision/ur_model.hpp
+  /// thesis_gripper(): the jaws, then the extrusion frame with the cylinder and the flange)
+  double tool_length = 0.40;
+  /// m, the jaws below the gripper body (thesis_gripper(): ≥ 0.31 m keeps the body and the
+  /// wrist above the box rim while the TCP is at the placing depth)
+  double jaw_length = 0.32;
+  /// m, [x, y] of the flange axis in the tool frame (tool y toward the moving jaw): the
+  /// flange centred on the gripper's frame, thesis Figure 3.2 (thesis_gripper():
+  /// [0.035, 0.10]); [0, 0] puts it over the TCP
+  std::vector<double> flange_offset{0.035, 0.10};
+  /// rad, [lower, upper] of the base joint (UR's safety configuration restricts joint
+  /// positions; UR10 default ±2π). Ours: [−2π, π/2]: the joint-space moves to the nearest
+  /// IK solution cannot wind the base up to +2π over the cycles (unrestricted, the fifth
+  /// pick at 0.024 m/s began with the base at 6.18 rad and the servo halted at the limit);
+  /// [−3π/2, π/2] would cut off the thesis timing's way into the box.
+  std::vector<double> base_joint_range{-6.283185, 1.570796};
   double gripper_close_min = 1.0;  ///< s, pneumatic closing to full force, drawn per pick in [min, max]
   double gripper_close_max = 2.0;  ///< s (chapter 5 intro: "1-2 seconds")
   double gripper_open_time = 0.5;  ///< s, release
@@ -45,6 +60,13 @@ struct Config {
   /// stack lengths (≈ 0.8 mm each); with 1 mm an unbiased-but-noisy measurement refuses the
   /// fifth stack of an exactly full box half of the time.
   double box_fit_tolerance = 0.004;
+  /// m, W: the centre of the box's inner floor (InclinedBox::origin). The thesis puts the
+  /// box behind the robot on the same table (section 6.1) without coordinates; the low
+  /// wall faces the robot (Figure 5.3's equations). Ours: 0.75 m behind the base axis,
+  /// standing on the base's table (the low wall's bottom corner at z = 0.004 m), so the
+  /// far end's pre-place pose stays in reach with the 0.40 m tool (docs/cell-sim.md
+  /// "The box and the gripper").
+  std::vector<double> box_origin{-0.75, 0.0, 0.115};
   // --- judging (docs/cell-sim.md "Judging a pick") ---------------------------------
   double min_deformation = 0.004;    ///< m, gap the probe must open for the slice (jaw 2 mm + 2 mm margin)
   double max_deformation = 0.020;    ///< m, beyond this the notch envelope creases (2·d_def)
@@ -61,12 +83,17 @@ struct Config {
   /// decides each pick (to see what a cell would do without them, e.g. the fixed-point
   /// descent's notch contacts over a whole run).
   bool physics_verdict = true;
+  /// The motion planner checks every planned move against the cell (the judge's model and
+  /// allowed contacts, physics_judge.hpp) and repairs a colliding one (joint space, a
+  /// higher lift, the other IK branch: planning/transfer.hpp) or refuses it
+  /// (ExecutionFailure::Collision). false: moves are planned blind and only judged.
+  bool collision_aware = true;
   // --- fast table (free-space moves at the joint limits) --------------------------
   bool fast_table = true;
-  /// s, t_d when moves are fast: the blended hover movej + descent (0.84–0.86 s from
-  /// fast_start_position at 5 rad/s², measured) + ≥ 0.04 s margin (a sequence that cannot
+  /// s, t_d when moves are fast: the blended hover movej + descent from
+  /// fast_start_position at fast_joint_acceleration (0.90 s at 5 rad/s² is too short at 4) + margin (a sequence that cannot
   /// end by t1 is executed unblended, arrives late and is re-planned, CycleEvent::Late)
-  double fast_lead_time = 0.90;
+  double fast_lead_time = 1.0;
   /// m/s, the planner's estimate of the hover move (intercept.hover_speed: it only has to
   /// keep the estimate under t_d − t_down; the real move is the movej at the limits)
   double fast_hover_speed = 2.0;
@@ -91,8 +118,10 @@ struct Config {
   /// rad/s², joint acceleration limit of the fast table: UR's own MoveIt configuration
   /// (Universal_Robots_ROS2_Driver, ur_moveit_config/config/joint_limits.yaml:
   /// max_acceleration 5.0 for every joint, "chosen conservatively"; the robot itself
-  /// limits torques, not accelerations)
-  double fast_joint_acceleration = 5.0;
+  /// limits torques, not accelerations), lowered to 4 for the held stack: on the 0.40 m
+  /// tool the movej to the box at 5 rad/s² accelerates it at 9.8–10.4 m/s², beyond the
+  /// thesis's 65.4 N friction grip (grip margin 0.98; docs/cell-sim.md)
+  double fast_joint_acceleration = 4.0;
   /// blend consecutive free-space moves (lift → to the box → into it; out of the box →
   /// to P_start) instead of stopping at their waypoints (planning/blended_transfer.hpp,
   /// plan_blended_transfer)
@@ -142,6 +171,21 @@ inline const Field<Config> kFields[] = {
     {"line_stacks", &Config::line_stacks, 1, 10, ""},
     {"servo_rate", &Config::servo_rate, 50, 2000, "Hz"},
     {"tool_length", &Config::tool_length, 0.05, 1, "m"},
+    {"jaw_length", &Config::jaw_length, 0.02, 0.9, "m"},
+    {"flange_offset",
+     +[](const Node& n, Config& c, const std::string& file, const std::string& key) {
+       c.flange_offset = stackpick::io::to_real_list(n, file, key, 2, 2, -0.3, 0.3, "m");
+     }},
+    {"base_joint_range",
+     +[](const Node& n, Config& c, const std::string& file, const std::string& key) {
+       c.base_joint_range = stackpick::io::to_real_list(n, file, key, 2, 2, -6.283185, 6.283185, "rad");
+       if (!(c.base_joint_range[0] < c.base_joint_range[1]))
+         stackpick::io::fail(file, key, &n, "must be [lower, upper] with lower < upper");
+     }},
+    {"box_origin",
+     +[](const Node& n, Config& c, const std::string& file, const std::string& key) {
+       c.box_origin = stackpick::io::to_real_list(n, file, key, 3, 3, -1.5, 1.5, "m");
+     }},
     {"gripper_close_min", &Config::gripper_close_min, 0.05, 10, "s"},
     {"gripper_close_max", &Config::gripper_close_max, 0.05, 10, "s"},
     {"gripper_open_time", &Config::gripper_open_time, 0.05, 10, "s"},
@@ -163,6 +207,7 @@ inline const Field<Config> kFields[] = {
          stackpick::io::fail(file, key, &n, "must be belt_synchronised or fixed_point");
      }},
     {"physics_verdict", &Config::physics_verdict},
+    {"collision_aware", &Config::collision_aware},
     {"fast_table", &Config::fast_table},
     {"fast_lead_time", &Config::fast_lead_time, 0.1, 10, "s"},
     {"fast_hover_speed", &Config::fast_hover_speed, 0.05, 5, "m/s"},
@@ -197,6 +242,11 @@ inline void validate(const Config& c, const std::string& file = "config") {
   if (c.gripper_close_min > c.gripper_close_max)
     fail(file, "gripper_close_min", "must be <= gripper_close_max");
   if (c.min_deformation >= c.max_deformation) fail(file, "min_deformation", "must be < max_deformation");
+  if (c.jaw_length >= c.tool_length)
+    fail(file, "jaw_length", "must be < tool_length (the body sits above the jaws)");
+  if (c.flange_offset.size() != 2) fail(file, "flange_offset", "must be [x, y] (m)");
+  if (c.box_origin.size() != 3) fail(file, "box_origin", "must be [x, y, z] (m)");
+  if (c.base_joint_range.size() != 2) fail(file, "base_joint_range", "must be [lower, upper] (rad)");
   if (c.perception_window * c.fps < 5) fail(file, "perception_window", "needs at least 5 frames at fps");
   if (c.perception_window * c.fps > 1200)
     fail(file, "perception_window", "more than 1200 frames at fps per pick");

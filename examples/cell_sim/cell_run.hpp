@@ -129,13 +129,13 @@ class CellRun {
         timing_(timing),
         rng_(seed),
         seed_(seed),
-        ik_(ur10_with_tool(cfg.tool_length)),
+        ik_(ur10_with_tool(gripper_geometry(cfg), cfg.base_joint_range)),
         params_(cycle_params(cfg, timing)),
         exec_(ik_, executor_params(cfg, timing)),
         camera_(scene_, cfg.fps, 0.0, seed),
         perception_(camera_.renderer().camera_file()),
         progress_(std::move(progress)),
-        judge_(ik_.chain(), cfg.tool_length) {
+        judge_(ik_.chain(), gripper_geometry(cfg), params_.box) {
     scene_.belt.speed = speed;
     result_.speed = speed;
     result_.timing = timing;
@@ -218,7 +218,9 @@ class CellRun {
           result_.fault = std::string("motion: ") + to_string(ex.failure) + " in state " + to_string(state);
           break;
         }
-        cur_.failure = std::string("motion: ") + to_string(ex.failure);
+        cur_.failure = std::string("motion: ") + to_string(ex.failure) + " in state " + to_string(state);
+        if (ex.failure == ExecutionFailure::Collision && !exec_.leg_plans().empty())
+          cur_.failure += " (" + exec_.leg_plans().back().clearance.closest_pair + ", no repair clears it)";
         cur_.success = false;
       }
       const bool offer = window == 2 && t >= retry_at - 1e-12;
@@ -328,6 +330,10 @@ class CellRun {
       }
       const bool new_command = out.command.id != started;
       if (cfg_.descent == DescentMode::BeltSynchronised) synchronise_descent(out, cycle.intercept_plan());
+      place_behind_jaw(out, judge_.gripper().jaw_thickness);
+      // collision-aware planning: the executor repairs (or refuses) a move whose path meets
+      // the cell, with the allowed contacts of the command's phase (physics_judge.hpp)
+      if (new_command && cfg_.collision_aware) exec_.set_obstacle_check(judge_.planning_check(out.state));
       ex = exec_.step(ExecutorInputd{t, js, gripper_.read()}, out);
       robot_->send(ex.command);
       gripper_.command(ex.gripper);
@@ -377,16 +383,32 @@ class CellRun {
  private:
   // ---------------------------------------------------------------------------
   // Composition: the arm, the cycle's and the executor's parameters for a timing
-  static UrInverseKinematics<double> ur10_with_tool(double tool_length) {
-    SerialChain<6, double> chain = ur10<double>();
-    Posed flange_T_tool = Posed::Identity();
-    flange_T_tool.translation() = Eigen::Vector3d(0, 0, tool_length);
-    chain.set_tool(flange_T_tool);
+  static UrInverseKinematics<double> ur10_with_tool(const GripperGeometry& g,
+                                                    const std::vector<double>& base) {
+    const SerialChain<6, double> ur = ur10<double>();
+    JointLimits<6, double> limits = ur.limits();
+    limits.lower(0) = base.at(0);
+    limits.upper(0) = base.at(1);
+    SerialChain<6, double> chain(ur.dh(), DhConvention::Standard, limits);
+    const Posed tool = flange_T_tool(g);
+    chain.set_tool(tool);
     UrInverseKinematics<double> ik(chain);
-    ik.set_tool(flange_T_tool);
+    ik.set_tool(tool);
     return ik;
   }
 
+ public:
+  /// The gripper of the configuration (collision/ur_model.hpp thesis_gripper() by default).
+  static GripperGeometry gripper_geometry(const Config& cfg) {
+    GripperGeometry g = thesis_gripper();
+    g.tool_length = cfg.tool_length;
+    g.jaw_length = cfg.jaw_length;
+    g.flange_x = cfg.flange_offset.at(0);
+    g.flange_y = cfg.flange_offset.at(1);
+    return g;
+  }
+
+ private:
   /// The IK solution of @p goal nearest to @p nominal among those with the elbow up
   /// (above the line from the shoulder to the wrist, as a UR10 beside a conveyor is run:
   /// the base sits at the belt's level, and an elbow-down arm reaching 0.7 m out puts
@@ -415,6 +437,7 @@ class CellRun {
   static CycleParamsd cycle_params(const Config& cfg, Timing timing) {
     CycleParamsd p;
     p.box.fit_tolerance = cfg.box_fit_tolerance;
+    p.box.origin = Eigen::Vector3d(cfg.box_origin.at(0), cfg.box_origin.at(1), cfg.box_origin.at(2));
     if (timing != Timing::Fast) return p;
     p.intercept.lead_time = cfg.fast_lead_time;
     p.intercept.hover_speed = cfg.fast_hover_speed;
@@ -589,6 +612,27 @@ class CellRun {
     if (out.command.type != CommandType::MoveLinear || out.command.chain_id != out.chain.id) return;
     if (out.state == CycleState::MovingToHover) out.command.move.end.translation() -= shift;
     if (out.state == CycleState::Descending) out.command.move.start.translation() -= shift;
+  }
+
+  /// The fixed jaw's plate goes between the low wall (or the last placed stack) and the new
+  /// stack: the cycle's place poses put the gripping face at Figure 5.3's a = filled
+  /// length, i.e. the plate behind it inside the wall; the cell moves the pre-place and
+  /// place poses (and the way back out to the pre-place pose) by the plate's thickness
+  /// along tool y (−B_x), so the plate's back is at a. Released, the stack leans back
+  /// against it as the jaw is drawn out (the box is inclined).
+  static void place_behind_jaw(CycleOutputd& out, double jaw_thickness) {
+    auto in_box = [](CycleState s) {
+      return s == CycleState::MovingToPrePlace || s == CycleState::MovingToPlace ||
+             s == CycleState::LeavingBox;
+    };
+    for (int k = 0; k < out.chain.count; ++k) {
+      auto& m = out.chain.moves[static_cast<std::size_t>(k)];
+      if (in_box(m.state)) m.goal.translation() += jaw_thickness * m.goal.linear().col(1);
+    }
+    if (out.command.type != CommandType::MoveLinear || !in_box(out.state)) return;
+    out.command.move.end.translation() += jaw_thickness * out.command.move.end.linear().col(1);
+    if (out.state == CycleState::MovingToPlace)
+      out.command.move.start.translation() += jaw_thickness * out.command.move.start.linear().col(1);
   }
 
   // ---------------------------------------------------------------------------

@@ -1,11 +1,9 @@
-# Runs stackpick-cell-sim on one speed for two cycles into OUT and checks that
-# report.json exists, parses and reports two placed stacks, and that the physics judge's
-# figures are in it. The picks are judged by geometry alone here (physics_verdict: false:
-# the physics findings are counted, not judged), so the report's plumbing is tested
-# whatever the cell's collisions (docs/cell-sim.md "Judging by physics").
+# Runs stackpick-cell-sim on one speed for two cycles into OUT (the default cell, judged by
+# physics, thesis timing) and checks that report.json exists, parses and reports two placed
+# stacks with no collision, and that the physics judge's figures are in it
+# (docs/cell-sim.md "Judging by physics").
 file(REMOVE_RECURSE ${OUT})
-file(WRITE ${OUT}.geometry.yaml "physics_verdict: false\n")
-execute_process(COMMAND ${EXE} --out ${OUT} --speed 0.019 --stacks 2 --no-fast --config ${OUT}.geometry.yaml
+execute_process(COMMAND ${EXE} --out ${OUT} --speed 0.019 --stacks 2 --no-fast
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "stackpick-cell-sim exited with ${rc}\n${err}")
@@ -27,6 +25,10 @@ foreach(key collisions min_clearance_m min_notch_clearance_m grip_margin notch_c
     message(FATAL_ERROR "report.json: runs[0] has no ${key}")
   endif()
 endforeach()
+string(JSON collisions GET "${json}" runs 0 collisions)
+if(NOT collisions EQUAL 0)
+  message(FATAL_ERROR "the default cell collides: collisions ${collisions}\n${err}")
+endif()
 # The belt-synchronised descent (default) keeps the jaws clear of the moving notch plate.
 string(JSON notch GET "${json}" runs 0 min_notch_clearance_m)
 string(JSON contacts GET "${json}" runs 0 notch_contacts)

@@ -29,6 +29,7 @@
 
 #include <stackpick/collision/checker.hpp>
 #include <stackpick/collision/grip_check.hpp>
+#include <stackpick/planning/checker_obstacle_check.hpp>
 #include <stackpick/pick/cycle.hpp>
 #include <stackpick/sim/scene.hpp>
 
@@ -94,12 +95,12 @@ class PhysicsJudge {
  public:
   using JointVector = Eigen::Matrix<double, 6, 1>;
 
-  /// @param chain the UR10 with its tool (flange_T_tool along flange z by tool_length)
-  PhysicsJudge(const stackpick::SerialChain<6, double>& chain, double tool_length) : chain_(chain) {
-    gripper_.tool_length = tool_length;
-    // the jaws must fit between the flange and the tip
-    gripper_.jaw_length = std::min(gripper_.jaw_length, 0.6 * tool_length);
-  }
+  /// @param chain   the UR10 with its tool (flange_T_tool(gripper))
+  /// @param gripper the gripper's geometry (collision/ur_model.hpp)
+  /// @param box     the packing box where the cycle places (its walls, floor and contents)
+  PhysicsJudge(const stackpick::SerialChain<6, double>& chain, const stackpick::GripperGeometry& gripper,
+               const stackpick::InclinedBoxd& box)
+      : chain_(chain), gripper_(gripper), box_(box) {}
 
   /**
    * The cell at time 0 as it is now: the line of @p scene riding the belt, @p placed_length
@@ -114,6 +115,7 @@ class PhysicsJudge {
     layout.stack_thicknesses.clear();
     layout.trailing_length = 0;
     layout.rails = false;  // from the scene below
+    layout.box = box_;
     layout.placed_length = std::clamp(placed_length, 0.0, layout.box.length);
     layout.camera_center = world_T_camera.translation();
     std::vector<Obstacle> obs = cell_obstacles(layout);
@@ -142,13 +144,17 @@ class PhysicsJudge {
                                 obs[i].name == "notch_" + std::to_string(target_stack)))
         target_.push_back(static_cast<int>(i));
     }
-    const double thickness = held_thickness > 0 ? held_thickness : 0.155;
-    for (int ph = 0; ph < kJudgePhases; ++ph) {
-      const auto phase = static_cast<JudgePhase>(ph);
+    // Gripped at 65.4 N the stack is as tight as it packs in the box: the thesis's box takes
+    // five stacks of 200 in L1 = 0.568 m, so each went in at its packed thickness.
+    const double thickness = (held_thickness > 0 ? held_thickness : 0.155) * box_.packing_ratio;
+    int wall_low = -1, wall_high = -1;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      if (obs[i].name == "box_wall_low") wall_low = static_cast<int>(i);
+      if (obs[i].name == "box_wall_high") wall_high = static_cast<int>(i);
+    }
+    // The allowed contacts of each phase (docs/cell-sim.md "Judging by physics").
+    auto configure = [&](CollisionChecker& c, JudgePhase phase) {
       const bool holding = phase == JudgePhase::Lift || phase == JudgePhase::Place;
-      UrCollisionModel model(chain_, gripper_, holding ? thickness : gripper_.stroke, thickness);
-      CollisionChecker& c = checkers_[static_cast<std::size_t>(ph)].emplace(std::move(model), obs);
-      c.set_holding(holding);
       if (phase != JudgePhase::Free)
         for (ToolPart jaw : {ToolPart::FixedJaw, ToolPart::MovingJaw}) c.allow(jaw, ObstacleKind::Line);
       if (phase == JudgePhase::Contact || holding)
@@ -166,6 +172,39 @@ class PhysicsJudge {
         c.allow(ToolPart::FixedJaw, ObstacleKind::PlacedStacks);
       }
       if (phase == JudgePhase::Retract) c.allow(ToolPart::FixedJaw, ObstacleKind::PlacedStacks);
+      if (phase == JudgePhase::Place || phase == JudgePhase::Retract) {
+        // The box is five packed stacks long: the fixed jaw's plate goes down along the low
+        // wall (the thesis's fixed jaw places "precisely at the edges of the cardboard box",
+        // chapter 3), the last stack and the moving jaw press against the high wall.
+        if (wall_low >= 0) c.allow(body_index(ToolPart::FixedJaw), wall_low);
+        if (wall_high >= 0) {
+          c.allow(body_index(ToolPart::MovingJaw), wall_high);
+          c.allow(body_index(ToolPart::HeldStack), wall_high);
+        }
+      }
+    };
+    for (int ph = 0; ph < kJudgePhases; ++ph) {
+      const auto phase = static_cast<JudgePhase>(ph);
+      const bool holding = phase == JudgePhase::Lift || phase == JudgePhase::Place;
+      const double opening = holding ? thickness : gripper_.stroke;
+      CollisionChecker& c = checkers_[static_cast<std::size_t>(ph)].emplace(
+          UrCollisionModel(chain_, gripper_, opening, thickness), obs);
+      c.set_holding(holding);
+      configure(c, phase);
+      // The planner's check of a command that starts in this phase covers the moves the
+      // cycle chains to it: the lift's chain goes on into the box (Place), the way out of
+      // the box on to P_start (Free, whose contacts are a subset).
+      CollisionChecker& pc = planners_[static_cast<std::size_t>(ph)].emplace(
+          UrCollisionModel(chain_, gripper_, opening, thickness), obs);
+      pc.set_holding(holding);
+      configure(pc, phase);
+      if (phase == JudgePhase::Lift) configure(pc, JudgePhase::Place);
+      // The descent's jaw–notch clearance (1–2 mm by design, belt-synchronised) is the
+      // intercept's and is judged on every executed sample; the planner checks a held,
+      // blended hover sequence at its planning time, not where the notch is when it runs.
+      if (phase == JudgePhase::Approach)
+        for (ToolPart jaw : {ToolPart::FixedJaw, ToolPart::MovingJaw}) pc.allow(jaw, ObstacleKind::Notch);
+      checks_[static_cast<std::size_t>(ph)].emplace(&pc, planning_params());
     }
     held_thickness_ = thickness;
   }
@@ -212,6 +251,22 @@ class PhysicsJudge {
   }
 
   const JudgeStats& stats() const { return stats_; }
+  /// The gripper's geometry.
+  const stackpick::GripperGeometry& gripper() const { return gripper_; }
+
+  /// The collision check the motion planner gets for a command issued in state @p st (its
+  /// phase's allowed contacts, and those of the moves chained to it); valid until the next
+  /// set_world().
+  const stackpick::TransferObstacleCheck<double>* planning_check(stackpick::CycleState st) const {
+    const auto& c = checks_[static_cast<std::size_t>(judge_phase(st))];
+    return c ? &*c : nullptr;
+  }
+
+  /// The swept check's parameters for planning (CheckerObstacleCheck's defaults: clear by
+  /// 0.1 mm, certified between the samples).
+  static stackpick::SweptParams planning_params() {
+    return stackpick::CheckerObstacleCheck<double>::default_params();
+  }
 
  private:
   std::string flush_segment() {
@@ -310,8 +365,10 @@ class PhysicsJudge {
 
   stackpick::SerialChain<6, double> chain_;
   stackpick::GripperGeometry gripper_;
+  stackpick::InclinedBoxd box_;
   stackpick::GripParams grip_;
-  std::array<std::optional<stackpick::CollisionChecker>, kJudgePhases> checkers_;
+  std::array<std::optional<stackpick::CollisionChecker>, kJudgePhases> checkers_, planners_;
+  std::array<std::optional<stackpick::CheckerObstacleCheck<double>>, kJudgePhases> checks_;
   std::vector<int> notch_obstacles_, target_;
   double held_thickness_ = 0.155;
   std::vector<JointVector> q_;

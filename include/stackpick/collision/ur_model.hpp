@@ -93,7 +93,33 @@ struct GripperGeometry {
   double envelope_width = 0.241;   ///< m, held stack along tool x (cell model)
   double envelope_height = 0.105;  ///< m, held stack along tool z (cell model)
   double grasp_depth = 0.07;       ///< m, TCP below the stack's top edge (packing PlaceParams::grasp_depth)
+  /// m, where the flange axis crosses the tool frame's x–y plane (tool x): 0 puts the
+  /// flange over the TCP (the default, compact model); thesis_gripper() centres it on the
+  /// body. flange_T_tool() turns it into the arm's tool transform.
+  double flange_x = 0.0;
+  double flange_y = 0.0;  ///< m, the same along tool y (toward the moving jaw)
 };
+
+/**
+ * @brief The thesis's gripper after Figure 3.2: the top flange on the 20 mm extrusion frame
+ * that carries the rodless cylinder, centred over the frame (across the jaws' width and
+ * the stroke), the jaws hanging below the frame.
+ *
+ * Sizes: jaw_length 0.32 m (ours: the wrist and the body must stay above the box rim while
+ * the TCP is at the placing depth, 0.35 m rim − (floor_clearance 0.005 + envelope height
+ * 0.105 − grasp_depth 0.07) = 0.31 m, plus 0.01 m), tool_length 0.40 m (ours: the frame,
+ * the cylinder of 16 mm bore and the printed flange, 0.08 m above the jaws); the flange
+ * over the body's centre: flange_x = −slice_sign·jaw_width/2, flange_y = stroke/2. The
+ * thesis gives no dimensions of the jaws or the frame (chapter 3).
+ */
+inline GripperGeometry thesis_gripper() {
+  GripperGeometry g;
+  g.jaw_length = 0.32;
+  g.tool_length = 0.40;
+  g.flange_x = -g.slice_sign * g.jaw_width / 2.0;
+  g.flange_y = g.stroke / 2.0;
+  return g;
+}
 
 /**
  * @brief Checks the gripper geometry.
@@ -117,6 +143,27 @@ inline void validate(const GripperGeometry& g) {
   STACKPICK_CHECK(pos(g.envelope_height), "gripper.envelope_height", "must be finite and > 0");
   STACKPICK_CHECK(pos(g.grasp_depth) && g.grasp_depth < g.envelope_height, "gripper.grasp_depth",
                   "must be in (0, envelope_height)");
+  // the flange is mounted on the body: its axis must cross the body's top face
+  const double xc = -g.slice_sign * g.jaw_width / 2.0;
+  STACKPICK_CHECK(std::isfinite(g.flange_x) && std::abs(g.flange_x - xc) <= g.body_half_width + 1e-12,
+                  "gripper.flange_x", "must lie over the body");
+  STACKPICK_CHECK(std::isfinite(g.flange_y) && g.flange_y >= -g.jaw_thickness - g.body_margin - 1e-12 &&
+                      g.flange_y <= g.stroke + g.jaw_thickness + g.body_margin + 1e-12,
+                  "gripper.flange_y", "must lie over the body");
+}
+
+/**
+ * @brief The arm's tool transform for gripper @p g: the TCP (fixed jaw's tip, leading
+ * edge) tool_length along the flange z below the flange and (−flange_x, −flange_y) across
+ * it, tool axes parallel to the flange's.
+ * @param[in] g gripper geometry
+ * @throws InvalidArgument as validate().
+ */
+inline Posed flange_T_tool(const GripperGeometry& g) {
+  validate(g);
+  Posed T = Posed::Identity();
+  T.translation() = Eigen::Vector3d(-g.flange_x, -g.flange_y, g.tool_length);
+  return T;
 }
 
 /// The gripper's and stack's boxes, indices into UrBodies::tool.
@@ -188,7 +235,7 @@ class UrCollisionModel {
   /**
    * @brief Builds the model.
    * @param[in] chain           the arm (its DH and flange_T_tool; `ur10()` for the capsule sizes)
-   * @param[in] gripper         gripper geometry; gripper.tool_length must agree with the chain's tool
+   * @param[in] gripper         gripper geometry; the chain's tool should be flange_T_tool(gripper)
    * @param[in] opening         m, moving-jaw opening (see tool_boxes())
    * @param[in] stack_thickness m, held stack thickness along tool y
    * @throws InvalidArgument as tool_boxes(), or "chain" when its convention is not standard DH.

@@ -30,6 +30,12 @@ set(cases
   "fast_table: 2|c.yaml: fast_table: must be true or false"
   "physics_verdict: 2|c.yaml: physics_verdict: must be true or false"
   "descent: sideways|c.yaml: descent: must be belt_synchronised or fixed_point"
+  "jaw_length: 0.5|c.yaml: jaw_length: must be < tool_length"
+  "base_joint_range: [1.0, -1.0]|c.yaml: base_joint_range: must be [lower, upper] with lower < upper"
+  "base_joint_range: [-7.0, 1.0]|c.yaml: base_joint_range[0]: must be in"
+  "flange_offset: [0.035]|c.yaml: flange_offset: needs 2 numbers, got 1"
+  "box_origin: [-0.75, 0.0, 9.0]|c.yaml: box_origin[2]: must be in"
+  "collision_aware: 2|c.yaml: collision_aware: must be true or false"
   "fps_typo: 30|c.yaml: fps_typo: unknown key"
   "- 1\n- 2|c.yaml: top level: must be a map")
 foreach(c IN LISTS cases)

@@ -94,10 +94,120 @@ void BM_Stackpick_EdgesDetect(benchmark::State& state) {
 }
 BENCHMARK(BM_Stackpick_EdgesDetect)->Unit(benchmark::kMicrosecond);
 
+// The frames that cost the pipeline most (more candidates, glare runs, a steep scan
+// band, a wide or a small line), each against the thesis chain on its own isolation.
+struct Scene {
+  const char* name;
+  CellScene scene;
+  CameraIntrinsicsd k;
+  Posed pose;
+  ColorSensorParams color;
+  RgbdFrame frame;
+  cv::Rect iso;
+};
+
+std::vector<Scene>& scenes() {
+  static std::vector<Scene> v = [] {
+    std::vector<Scene> out;
+    const Posed base = CameraFile::default_world_T_camera();
+    const auto add = [&](const char* name) -> Scene& {
+      out.push_back({name, CellScene{}, CameraIntrinsicsd{}, base, ColorSensorParams{}, {}, {}});
+      return out.back();
+    };
+    {
+      Scene& s = add("glare");
+      s.scene.glare.enabled = true;
+      s.scene.glare.center_xy = {0.64, 0.25};
+    }
+    add("bright_belt").scene.belt.albedo = {0.32, 0.33, 0.35};
+    {
+      Scene& s = add("tilt_roll");
+      s.pose.linear() = s.pose.linear() * Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                        Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    }
+    {
+      Scene& s = add("gripper_10_stacks_blur");
+      s.scene.line.stacks = 10;
+      s.scene.clutter.push_back(gripper_occluder(s.scene.line, -0.12, 0.04));
+      s.color.motion_blur = true;
+    }
+    add("camera_0.85m").pose.translation().z() = 0.85;
+    add("camera_1.30m").pose.translation().z() = 1.3;
+    for (Scene& s : out) {
+      const RgbdRenderer r(s.k, s.pose, s.color, DepthSensorParams{});
+      s.frame = r.render(s.scene, 0.0, 3);
+      HardwareNotchDetectord det(CameraModeld(s.k), s.pose, 0.001);
+      NotchDetectiond o;
+      det.detect(s.frame.color, s.frame.depth, o);
+      s.iso = det.isolation();
+    }
+    return out;
+  }();
+  return v;
+}
+
+void thesis_chain(benchmark::State& state, const RgbdFrame& frame, const cv::Rect& iso) {
+  cv::Mat g, b, x, hsv, mask;
+  std::vector<int> transitions;
+  transitions.reserve(256);
+  for (auto _ : state) {
+    const cv::Mat roi = frame.color(iso);
+    const int border = cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED;
+    cv::GaussianBlur(roi, g, cv::Size(3, 3), 0, 0, border);
+    cv::bilateralFilter(g, b, 9, 75, 75, border);
+    cv::blur(b, x, cv::Size(3, 3), cv::Point(-1, -1), border);
+    cv::cvtColor(x, hsv, cv::COLOR_BGR2HSV);
+    cv::inRange(hsv, cv::Scalar(0, 0, 150), cv::Scalar(180, 60, 255), mask);
+    transitions.clear();
+    const std::uint8_t* row = mask.ptr<std::uint8_t>(mask.rows / 10);
+    for (int u = 1; u < mask.cols; ++u)
+      if (row[u] != row[u - 1]) transitions.push_back(u);
+    benchmark::DoNotOptimize(transitions.data());
+  }
+}
+
+void hardware(benchmark::State& state, const Scene& s) {
+  HardwareNotchDetectord det(CameraModeld(s.k), s.pose, 0.001);
+  NotchDetectiond out;
+  det.detect(s.frame.color, s.frame.depth, out);
+  for (auto _ : state) {
+    det.detect(s.frame.color, s.frame.depth, out);
+    benchmark::DoNotOptimize(out.notches.data());
+  }
+  state.counters["notches"] = double(out.notches.size());
+}
+
+const bool registered = [] {
+  cv::setNumThreads(1);
+  for (const Scene& s : scenes()) {
+    benchmark::RegisterBenchmark((std::string("BM_Thesis_FullRoiChain_") + s.name).c_str(),
+                                 [&s](benchmark::State& st) { thesis_chain(st, s.frame, s.iso); })
+        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark((std::string("BM_Stackpick_HardwareDetect_") + s.name).c_str(),
+                                 [&s](benchmark::State& st) { hardware(st, s); })
+        ->Unit(benchmark::kMicrosecond);
+  }
+  return true;
+}();
+
 }  // namespace
 
 STACKPICK_BENCH_RATIO("hardware pipeline vs thesis full-ROI filter chain", "BM_Thesis_FullRoiChain",
                       "BM_Stackpick_HardwareDetect");
+STACKPICK_BENCH_RATIO("hardware vs thesis chain: glare", "BM_Thesis_FullRoiChain_glare",
+                      "BM_Stackpick_HardwareDetect_glare");
+STACKPICK_BENCH_RATIO("hardware vs thesis chain: bright belt", "BM_Thesis_FullRoiChain_bright_belt",
+                      "BM_Stackpick_HardwareDetect_bright_belt");
+STACKPICK_BENCH_RATIO("hardware vs thesis chain: tilt 3 deg, roll 2 deg", "BM_Thesis_FullRoiChain_tilt_roll",
+                      "BM_Stackpick_HardwareDetect_tilt_roll");
+STACKPICK_BENCH_RATIO("hardware vs thesis chain: gripper, 10 stacks, blur",
+                      "BM_Thesis_FullRoiChain_gripper_10_stacks_blur",
+                      "BM_Stackpick_HardwareDetect_gripper_10_stacks_blur");
+STACKPICK_BENCH_RATIO("hardware vs thesis chain: camera at 0.85 m", "BM_Thesis_FullRoiChain_camera_0.85m",
+                      "BM_Stackpick_HardwareDetect_camera_0.85m");
+STACKPICK_BENCH_RATIO("hardware vs thesis chain: camera at 1.30 m", "BM_Thesis_FullRoiChain_camera_1.30m",
+                      "BM_Stackpick_HardwareDetect_camera_1.30m");
+STACKPICK_BENCH_HEADLINE("hardware vs thesis chain, worst of the scenes", "hardware vs thesis chain: ");
 STACKPICK_BENCH_RATIO("band filtering vs filtering the whole ROI (same output)",
                       "BM_Stackpick_HardwareDetectWholeRoi", "BM_Stackpick_HardwareDetect");
 STACKPICK_BENCH_MAIN()

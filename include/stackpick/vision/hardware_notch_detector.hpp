@@ -293,14 +293,29 @@ class HardwareNotchDetector {
     if (p_.filter_whole_roi) {
       filter_region(color, iso_, 0, 0, 0);
     } else if (zone_n >= 16) {
-      int r0 = 1 << 30, r1 = -(1 << 30);
-      for (int k = 0; k < nscan; ++k)
-        for (int u : {iso_.x + zone_i0, iso_.x + zone_i0 + zone_n - 1}) {
-          r0 = std::min(r0, scan_row(k, u));
-          r1 = std::max(r1, scan_row(k, u));
-        }
-      const cv::Rect r3 = cv::Rect(iso_.x + zone_i0, r0, zone_n, r1 - r0 + 1) & iso_;
-      if (r3.area() > 0) filter_region(color, r3, rx, rb, rg);
+      // The band of rows the scan reads, in column chunks where the line edge is slanted
+      // (a tilted camera): each chunk's band spans at most about kBandSlopeRows rows more
+      // than the scan rows themselves. The scan rows are linear in u, so a chunk's rows
+      // range over its two end columns.
+      const auto band_rows = [&](int ua, int ub, int& r0, int& r1) {
+        r0 = 1 << 30;
+        r1 = -(1 << 30);
+        for (int k = 0; k < nscan; ++k)
+          for (int u : {ua, ub}) {
+            r0 = std::min(r0, scan_row(k, u));
+            r1 = std::max(r1, scan_row(k, u));
+          }
+      };
+      const double spread = std::abs(double(box.edge_slope)) * double(zone_n);
+      const int chunks = 1 + int(spread / kBandSlopeRows);
+      const int cw = (zone_n + chunks - 1) / chunks;
+      for (int a = 0; a < zone_n; a += cw) {
+        const int ua = iso_.x + zone_i0 + a, ub = iso_.x + zone_i0 + std::min(a + cw, zone_n) - 1;
+        int r0 = 0, r1 = 0;
+        band_rows(ua, ub, r0, r1);
+        const cv::Rect r3 = cv::Rect(ua, r0, ub - ua + 1, r1 - r0 + 1) & iso_;
+        if (r3.area() > 0) filter_region(color, r3, rx, rb, rg);
+      }
     }
     // Steps 4–5: adaptive threshold and row scan.
     float contrast_max = 0;
@@ -406,10 +421,10 @@ class HardwareNotchDetector {
           const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
           if (near_ref && detail::colour_distance(col, ref) > ref_tol) continue;
           if (near_outer && detail::colour_distance(col, oref) > otol) continue;
-          for (int c = 0; c < 3; ++c) med_[std::size_t(c)][std::size_t(m)] = col[std::size_t(c)];
+          bytes_[std::size_t(m)] = px;
           if (++m >= kMedMax) break;
         }
-        bg_[std::size_t(s)] = detail::median_colour(med_, std::size_t(m));
+        bg_[std::size_t(s)] = byte_median_.median(bytes_.data(), m);
       }
       // Envelope colour just inside the line edge, per sample, for the contrast.
       for (int s = 0; s < nsamp; ++s) {
@@ -625,30 +640,41 @@ class HardwareNotchDetector {
 
   /// Gaussian → bilateral → box such that f_ is exact on r3 (see the file comment).
   void filter_region(const cv::Mat& color, const cv::Rect& r3, int rx, int rb, int rg) noexcept {
-    const auto grow = [&](const cv::Rect& r, int d) {
-      return cv::Rect(r.x - d, r.y - d, r.width + 2 * d, r.height + 2 * d) & iso_;
+    // Each filter computes only what the next one reads: its source is a header over the
+    // pixels it may read (what it writes grown by its radius, clipped to the isolation),
+    // so OpenCV's non-isolated border takes the real pixels beyond and reflects exactly
+    // where filtering the whole isolation reflects: at the isolation's edges.
+    const auto clip = [&](int x0, int y0, int x1, int y1) {
+      x0 = std::max(x0, iso_.x);
+      y0 = std::max(y0, iso_.y);
+      x1 = std::min(x1, iso_.x + iso_.width);
+      y1 = std::min(y1, iso_.y + iso_.height);
+      return cv::Rect(x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0));
     };
-    const cv::Rect r2 = grow(r3, rx);
-    cv::Rect r1 = grow(r2, rb);
-    // OpenCV's vectorised bilateral filter computes a pixel in its SIMD body or its scalar
-    // tail depending on the pixel's column offset in the filtered region, and the two round
-    // differently: the bilateral region starts at a multiple of 16 columns from the
-    // isolation's left edge and ends at one or at the isolation's right edge, so every
-    // pixel takes the same path as when the whole isolation is filtered (bit-identity).
-    {
-      const int a = iso_.x + ((r1.x - iso_.x) / 16) * 16;
-      int e = iso_.x + ((r1.x + r1.width - iso_.x + 15) / 16) * 16;
-      if (e > iso_.x + iso_.width) e = iso_.x + iso_.width;
-      r1 = cv::Rect(a, r1.y, e - a, r1.height);
-    }
-    const cv::Rect r0 = grow(r1, rg);
-    const int border = cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED;
-    cv::Mat gdst = g_(r0), bdst = b_(r1), fdst = f_(r2);
-    cv::GaussianBlur(color(r0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize), p_.gaussian_sigma,
-                     p_.gaussian_sigma, border);
-    cv::bilateralFilter(g_(r1), bdst, p_.bilateral_d, p_.bilateral_sigma_color, p_.bilateral_sigma_space,
-                        border);
-    cv::blur(b_(r2), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1), border);
+    const auto grow = [&](const cv::Rect& r, int d) {
+      return clip(r.x - d, r.y - d, r.x + r.width + d, r.y + r.height + d);
+    };
+    const cv::Rect o3 = grow(r3, 0);   // box output
+    if (o3.area() <= 0) return;
+    const cv::Rect o2 = grow(o3, rx);  // bilateral output
+    const cv::Rect o1 = grow(o2, rb);  // Gaussian output
+    const cv::Rect o0 = grow(o1, rg);  // colour read
+    const auto header = [](const cv::Mat& m, const cv::Rect& r) {
+      // A Mat over user data knows no parent: locateROI() sees exactly these pixels.
+      return cv::Mat(r.height, r.width, m.type(), const_cast<std::uint8_t*>(m.ptr(r.y, r.x)), m.step[0]);
+    };
+    const auto part = [](const cv::Mat& h, const cv::Rect& whole, const cv::Rect& r) {
+      return h(cv::Rect(r.x - whole.x, r.y - whole.y, r.width, r.height));
+    };
+    const int border = cv::BORDER_REFLECT_101;
+    // The Gaussian on all it reads, isolated: OpenCV's fixed-point Gaussian rounds
+    // differently when it takes its border from a parent image (one grey level).
+    cv::Mat gdst = header(g_, o0), bdst = header(b_, o2), fdst = header(f_, o3);
+    cv::GaussianBlur(header(color, o0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize), p_.gaussian_sigma,
+                     p_.gaussian_sigma, border | cv::BORDER_ISOLATED);
+    cv::bilateralFilter(part(header(g_, o1), o1, o2), bdst, p_.bilateral_d, p_.bilateral_sigma_color,
+                        p_.bilateral_sigma_space, border);
+    cv::blur(part(header(b_, o2), o2, o3), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1), border);
   }
 
   /// Runs of scan-row pixels above the support (holes bridged), grouped over the rows
@@ -1270,6 +1296,7 @@ class HardwareNotchDetector {
   static constexpr int kMinFacesSeen =
       2;  // faces placed in depth before depth may veto a colour run  // readings needed for a local stack-top height
   static constexpr int kZoneStep = 32;  // column step of the colour-zone search (px)
+  static constexpr double kBandSlopeRows = 8;  // rows a filtered chunk may add to the scan band (px)
 
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;
@@ -1292,6 +1319,8 @@ class HardwareNotchDetector {
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> outer_bg_{};  // the outermost scan row's belt colour
   std::array<float, kMaxRow / kStep + 2> outer_tol_{};                // ... and its belt tolerance
   std::array<std::array<float, kMedMax>, 3> med_{};
+  std::array<cv::Vec3b, kMedMax> bytes_{};  // 8-bit colours for the running belt median
+  detail::ByteMedian byte_median_{};
   std::array<float, kMaxFit> fx_{}, fy_{}, fw_{};
   std::array<bool, kMaxFit> wide_{};
   std::array<float, 256> lut_{};

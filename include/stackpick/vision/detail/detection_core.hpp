@@ -124,7 +124,19 @@ class DetectionCore {
     STACKPICK_CHECK(color.size() == depth.size(), "depth", "size differs from the colour image");
     STACKPICK_CHECK(color.cols == cam_.width() && color.rows == cam_.height(), "color",
                     "size differs from the camera intrinsics");
-    STACKPICK_CHECK(cv::countNonZero(depth(roi_)) > 0, "depth", "has no valid (non-zero) pixel in the ROI");
+    STACKPICK_CHECK(any_depth(depth), "depth", "has no valid (non-zero) pixel in the ROI");
+  }
+
+  /// Whether the ROI of @p depth holds any reading (stops at the first one: a frame
+  /// with depth costs a few rows, not a count over the whole ROI).
+  bool any_depth(const cv::Mat& depth) const noexcept {
+    for (int v = roi_.y; v < roi_.y + roi_.height; ++v) {
+      const auto* row = depth.ptr<std::uint16_t>(v) + roi_.x;
+      std::uint16_t acc = 0;
+      for (int u = 0; u < roi_.width; ++u) acc = std::uint16_t(acc | row[u]);
+      if (acc != 0) return true;
+    }
+    return false;
   }
 
   /**

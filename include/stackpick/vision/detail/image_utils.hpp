@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include <opencv2/core.hpp>
 
@@ -79,6 +80,41 @@ std::array<float, 3> median_colour(std::array<std::array<float, N>, 3>& ch, std:
   }
   return out;
 }
+
+/**
+ * @brief Per-channel median of 8-bit colours by counting (two-level histogram): the
+ * same value as median_colour() on the same colours as floats (the element of rank n/2),
+ * without its data-dependent branches. The counts are cleared after each call.
+ */
+class ByteMedian {
+ public:
+  /// Per-channel median of @p n colours at @p px (n ≥ 0; n = 0 gives zeros).
+  std::array<float, 3> median(const cv::Vec3b* px, int n) noexcept {
+    std::array<float, 3> out{{0, 0, 0}};
+    if (n <= 0) return out;
+    for (int c = 0; c < 3; ++c) {
+      for (int i = 0; i < n; ++i) {
+        const std::uint8_t v = px[i][c];
+        ++fine_[v];
+        ++coarse_[v >> 4];
+      }
+      // The element of rank n/2 (0-based): the first value whose cumulative count exceeds it.
+      const int rank = n / 2;
+      int acc = 0, b = 0;
+      while (acc + coarse_[std::size_t(b)] <= rank) acc += coarse_[std::size_t(b++)];
+      int v = b << 4;
+      while (acc + fine_[std::size_t(v)] <= rank) acc += fine_[std::size_t(v++)];
+      out[std::size_t(c)] = float(v);
+      for (int i = 0; i < n; ++i) fine_[px[i][c]] = 0;
+      coarse_.fill(0);
+    }
+    return out;
+  }
+
+ private:
+  std::array<std::uint16_t, 256> fine_{};
+  std::array<std::uint16_t, 16> coarse_{};
+};
 
 /// Least-squares line y = a + b x through weighted points with iterative rejection of
 /// points farther than max(min_tol, 3·MAD) from the fit. Returns false with fewer than

@@ -395,6 +395,16 @@ class HardwareNotchDetector {
                 float(kBeltRefTolerance) * detail::colour_distance(detail::bgr(color, rt, ux + uc_i), ref);
         }
       }
+      // Whether each scan pixel is near the edge-on reference (the same test for every
+      // window that reads it).
+      for (int i = 0; i < n; ++i) {
+        bool near = false;
+        if (ref_tol > 0 && rv[i] >= 0) {
+          const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
+          near = detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, ref) <= ref_tol;
+        }
+        near_ref_[std::size_t(i)] = near;
+      }
       for (int s = 0; s < nsamp; ++s) {
         const int ic = std::min(s * kStep, n - 1);
         const int i0 = std::max(0, ic - half), i1 = std::min(n - 1, ic + half);
@@ -403,11 +413,11 @@ class HardwareNotchDetector {
         const float otol = have_outer ? outer_tol_[std::size_t(s)] : -1.0f;
         for (int i = i0; i <= i1; i += 2) {
           nb += bl[i] ? 1 : 0;
-          if (rv[i] < 0) continue;
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
-          const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
-          if (ref_tol > 0) nr += detail::colour_distance(col, ref) <= ref_tol ? 1 : 0;
-          if (otol > 0) no += detail::colour_distance(col, oref) <= otol ? 1 : 0;
+          nr += near_ref_[std::size_t(i)] ? 1 : 0;
+          if (otol > 0 && rv[i] >= 0) {
+            const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
+            no += detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, oref) <= otol ? 1 : 0;
+          }
         }
         const bool only_belt = nb >= kMinBelt && nb < (i1 - i0) / 2 + 1;  // depth told some apart
         const bool near_ref = !only_belt && nr >= kMinBelt;
@@ -419,7 +429,7 @@ class HardwareNotchDetector {
           if (r < 0 || (only_belt && !bl[i])) continue;
           const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
           const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
-          if (near_ref && detail::colour_distance(col, ref) > ref_tol) continue;
+          if (near_ref && !near_ref_[std::size_t(i)]) continue;
           if (near_outer && detail::colour_distance(col, oref) > otol) continue;
           bytes_[std::size_t(m)] = px;
           if (++m >= kMedMax) break;
@@ -1314,6 +1324,7 @@ class HardwareNotchDetector {
   std::array<int, kMaxRow> rowv_{};
   std::array<float, kMaxRow> score_{};
   std::array<bool, kMaxRow> belt_{};
+  std::array<bool, kMaxRow> near_ref_{};  // scan pixels near the edge-on belt reference
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> bg_{};
   std::array<float, kMaxRow / kStep + 2> contrast_{};
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> outer_bg_{};  // the outermost scan row's belt colour

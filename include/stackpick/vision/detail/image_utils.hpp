@@ -82,9 +82,10 @@ std::array<float, 3> median_colour(std::array<std::array<float, N>, 3>& ch, std:
 }
 
 /**
- * @brief Per-channel median of 8-bit colours by counting (two-level histogram): the
- * same value as median_colour() on the same colours as floats (the element of rank n/2),
- * without its data-dependent branches. The counts are cleared after each call.
+ * @brief Per-channel median of 8-bit colours by counting: the same value as
+ * median_colour() on the same colours as floats (the element of rank n/2), without its
+ * data-dependent branches. Four interleaved count tables over the values' own range
+ * break the store-to-load chains of repeated values (a belt is nearly one colour).
  */
 class ByteMedian {
  public:
@@ -93,27 +94,28 @@ class ByteMedian {
     std::array<float, 3> out{{0, 0, 0}};
     if (n <= 0) return out;
     for (int c = 0; c < 3; ++c) {
+      int lo = 255, hi = 0;
       for (int i = 0; i < n; ++i) {
-        const std::uint8_t v = px[i][c];
-        ++fine_[v];
-        ++coarse_[v >> 4];
+        lo = std::min(lo, int(px[i][c]));
+        hi = std::max(hi, int(px[i][c]));
       }
+      for (int i = 0; i < n; ++i) ++count_[std::size_t(i & 3)][std::size_t(px[i][c])];
       // The element of rank n/2 (0-based): the first value whose cumulative count exceeds it.
       const int rank = n / 2;
-      int acc = 0, b = 0;
-      while (acc + coarse_[std::size_t(b)] <= rank) acc += coarse_[std::size_t(b++)];
-      int v = b << 4;
-      while (acc + fine_[std::size_t(v)] <= rank) acc += fine_[std::size_t(v++)];
+      int acc = 0, v = lo;
+      for (; v < hi; ++v) {
+        acc += count_[0][std::size_t(v)] + count_[1][std::size_t(v)] + count_[2][std::size_t(v)] +
+               count_[3][std::size_t(v)];
+        if (acc > rank) break;
+      }
       out[std::size_t(c)] = float(v);
-      for (int i = 0; i < n; ++i) fine_[px[i][c]] = 0;
-      coarse_.fill(0);
+      for (auto& t : count_) std::fill(t.begin() + lo, t.begin() + hi + 1, std::uint16_t(0));
     }
     return out;
   }
 
  private:
-  std::array<std::uint16_t, 256> fine_{};
-  std::array<std::uint16_t, 16> coarse_{};
+  std::array<std::array<std::uint16_t, 256>, 4> count_{};
 };
 
 /// Least-squares line y = a + b x through weighted points with iterative rejection of

@@ -122,7 +122,8 @@ std::vector<Scene>& scenes() {
     add("bright_belt").scene.belt.albedo = {0.32, 0.33, 0.35};
     {
       Scene& s = add("tilt_roll");
-      s.pose.linear() = s.pose.linear() * Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+      s.pose.linear() = s.pose.linear() *
+                        Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
                         Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     }
     {

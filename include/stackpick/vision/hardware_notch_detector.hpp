@@ -664,7 +664,7 @@ class HardwareNotchDetector {
     const auto grow = [&](const cv::Rect& r, int d) {
       return clip(r.x - d, r.y - d, r.x + r.width + d, r.y + r.height + d);
     };
-    const cv::Rect o3 = grow(r3, 0);   // box output
+    const cv::Rect o3 = grow(r3, 0);  // box output
     if (o3.area() <= 0) return;
     const cv::Rect o2 = grow(o3, rx);  // bilateral output
     const cv::Rect o1 = grow(o2, rb);  // Gaussian output
@@ -680,11 +680,12 @@ class HardwareNotchDetector {
     // The Gaussian on all it reads, isolated: OpenCV's fixed-point Gaussian rounds
     // differently when it takes its border from a parent image (one grey level).
     cv::Mat gdst = header(g_, o0), bdst = header(b_, o2), fdst = header(f_, o3);
-    cv::GaussianBlur(header(color, o0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize), p_.gaussian_sigma,
-                     p_.gaussian_sigma, border | cv::BORDER_ISOLATED);
+    cv::GaussianBlur(header(color, o0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize),
+                     p_.gaussian_sigma, p_.gaussian_sigma, border | cv::BORDER_ISOLATED);
     cv::bilateralFilter(part(header(g_, o1), o1, o2), bdst, p_.bilateral_d, p_.bilateral_sigma_color,
                         p_.bilateral_sigma_space, border);
-    cv::blur(part(header(b_, o2), o2, o3), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1), border);
+    cv::blur(part(header(b_, o2), o2, o3), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1),
+             border);
   }
 
   /// Runs of scan-row pixels above the support (holes bridged), grouped over the rows
@@ -1305,7 +1306,7 @@ class HardwareNotchDetector {
   static constexpr int kMinTopPatch = 16;
   static constexpr int kMinFacesSeen =
       2;  // faces placed in depth before depth may veto a colour run  // readings needed for a local stack-top height
-  static constexpr int kZoneStep = 32;  // column step of the colour-zone search (px)
+  static constexpr int kZoneStep = 32;         // column step of the colour-zone search (px)
   static constexpr double kBandSlopeRows = 8;  // rows a filtered chunk may add to the scan band (px)
 
   HardwareNotchParams p_;

@@ -41,10 +41,10 @@
  * intersected with the stack-top plane (height from depth, thesis 4.3 step 1) and moved
  * half an envelope thickness inward (docs/cell-model.md).
  *
- * Over 500 lines: the pipeline's stages (isolation, colour scan, candidates, sub-pixel
- * fit, depth evidence) are still private members of one class sharing its scratch
- * buffers; splitting them into detail stage headers with explicit scratch structs is
- * planned (docs/detection.md).
+ * Over 500 lines: the filter stage is detail/band_filter.hpp (its scratch images in
+ * detail::BandFilterScratch); the other stages (isolation, colour scan, candidates,
+ * sub-pixel fit, depth evidence) are still private members of one class sharing its
+ * scratch buffers, to be split the same way (docs/detection.md).
  */
 #pragma once
 
@@ -62,6 +62,7 @@
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/vision/depth_uncertainty.hpp"
 #include "stackpick/vision/detection_types.hpp"
+#include "stackpick/vision/detail/band_filter.hpp"
 #include "stackpick/vision/detail/detection_core.hpp"
 #include "stackpick/vision/notch_cell_geometry.hpp"
 #include "stackpick/vision/stack_dimensions.hpp"
@@ -172,12 +173,9 @@ class HardwareNotchDetector {
                         const NotchCellGeometry& cell = {})
       : p_((validate(params), params)), core_(camera, world_T_camera, depth_scale, params.roi, cell) {
     const cv::Size sz(camera.width(), camera.height());
-    g_.create(sz, CV_8UC3);
-    b_.create(sz, CV_8UC3);
-    f_.create(sz, CV_8UC3);
-    g_.setTo(0);
-    b_.setTo(0);
-    f_.setTo(0);
+    filt_.create(sz);
+    chain_ = {params.gaussian_ksize,        params.gaussian_sigma,        params.bilateral_d,
+              params.bilateral_sigma_color, params.bilateral_sigma_space, params.box_ksize};
     for (int i = 0; i < 256; ++i) lut_[std::size_t(i)] = float(255.0 * std::pow(i / 255.0, params.gamma));
     noise_.subpixel = Scalar(params.depth_noise.subpixel);
     noise_.baseline = Scalar(params.depth_noise.baseline);
@@ -193,7 +191,7 @@ class HardwareNotchDetector {
 
   /// The filtered image (thesis 4.2 step 3) as the last detect() left it: valid on the
   /// scan rows (and the whole isolation rectangle with filter_whole_roi).
-  const cv::Mat& filtered() const noexcept { return f_; }
+  const cv::Mat& filtered() const noexcept { return filt_.filtered; }
   /// The isolation rectangle of the last frame (thesis 4.2 step 2, Fig. 4.11a).
   const cv::Rect& isolation() const noexcept { return iso_; }
 
@@ -291,7 +289,7 @@ class HardwareNotchDetector {
     }
     // Step 3: filter what the scan reads (or, for the faithful variant, all of iso_).
     if (p_.filter_whole_roi) {
-      filter_region(color, iso_, 0, 0, 0);
+      detail::filter_band(color, iso_, iso_, chain_, filt_);
     } else if (zone_n >= 16) {
       // The band of rows the scan reads, in column chunks where the line edge is slanted
       // (a tilted camera): each chunk's band spans at most about kBandSlopeRows rows more
@@ -314,7 +312,7 @@ class HardwareNotchDetector {
         int r0 = 0, r1 = 0;
         band_rows(ua, ub, r0, r1);
         const cv::Rect r3 = cv::Rect(ua, r0, ub - ua + 1, r1 - r0 + 1) & iso_;
-        if (r3.area() > 0) filter_region(color, r3, rx, rb, rg);
+        if (r3.area() > 0) detail::filter_band(color, iso_, r3, chain_, filt_);
       }
     }
     // Steps 4–5: adaptive threshold and row scan.
@@ -382,7 +380,7 @@ class HardwareNotchDetector {
              i += 2) {
           const int r = rv[i];
           if (r < 0) continue;
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
+          const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(r, ux + i);
           for (int c = 0; c < 3; ++c) med_[std::size_t(c)][std::size_t(m)] = float(px[c]);
           ++m;
         }
@@ -400,7 +398,7 @@ class HardwareNotchDetector {
       for (int i = 0; i < n; ++i) {
         bool near = false;
         if (ref_tol > 0 && rv[i] >= 0) {
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
+          const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(rv[i], ux + i);
           near = detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, ref) <= ref_tol;
         }
         near_ref_[std::size_t(i)] = near;
@@ -415,7 +413,7 @@ class HardwareNotchDetector {
           nb += bl[i] ? 1 : 0;
           nr += near_ref_[std::size_t(i)] ? 1 : 0;
           if (otol > 0 && rv[i] >= 0) {
-            const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
+            const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(rv[i], ux + i);
             no += detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, oref) <= otol ? 1 : 0;
           }
         }
@@ -427,7 +425,7 @@ class HardwareNotchDetector {
         for (int i = i0; i <= i1; i += 2) {
           const int r = rv[i];
           if (r < 0 || (only_belt && !bl[i])) continue;
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
+          const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(r, ux + i);
           const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
           if (near_ref && !near_ref_[std::size_t(i)]) continue;
           if (near_outer && detail::colour_distance(col, oref) > otol) continue;
@@ -466,7 +464,7 @@ class HardwareNotchDetector {
         const float t = float(i - s * kStep) / float(kStep);
         const auto& a = bg_[std::size_t(s)];
         const auto& b = bg_[std::size_t(std::min(s + 1, nsamp - 1))];
-        const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
+        const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(r, ux + i);
         float d2 = 0;
         for (int c = 0; c < 3; ++c) {
           const float bgc = a[std::size_t(c)] + t * (b[std::size_t(c)] - a[std::size_t(c)]);
@@ -646,46 +644,6 @@ class HardwareNotchDetector {
     fill_stack_dimensions(out, core_.camera(), core_.world_T_camera(),
                           Scalar(core_.cell().envelope_thickness), length, lead, core_.downstream_u());
     return DetectionStatus::Ok;
-  }
-
-  /// Gaussian → bilateral → box such that f_ is exact on r3 (see the file comment).
-  void filter_region(const cv::Mat& color, const cv::Rect& r3, int rx, int rb, int rg) noexcept {
-    // Each filter computes only what the next one reads: its source is a header over the
-    // pixels it may read (what it writes grown by its radius, clipped to the isolation),
-    // so OpenCV's non-isolated border takes the real pixels beyond and reflects exactly
-    // where filtering the whole isolation reflects: at the isolation's edges.
-    const auto clip = [&](int x0, int y0, int x1, int y1) {
-      x0 = std::max(x0, iso_.x);
-      y0 = std::max(y0, iso_.y);
-      x1 = std::min(x1, iso_.x + iso_.width);
-      y1 = std::min(y1, iso_.y + iso_.height);
-      return cv::Rect(x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0));
-    };
-    const auto grow = [&](const cv::Rect& r, int d) {
-      return clip(r.x - d, r.y - d, r.x + r.width + d, r.y + r.height + d);
-    };
-    const cv::Rect o3 = grow(r3, 0);  // box output
-    if (o3.area() <= 0) return;
-    const cv::Rect o2 = grow(o3, rx);  // bilateral output
-    const cv::Rect o1 = grow(o2, rb);  // Gaussian output
-    const cv::Rect o0 = grow(o1, rg);  // colour read
-    const auto header = [](const cv::Mat& m, const cv::Rect& r) {
-      // A Mat over user data knows no parent: locateROI() sees exactly these pixels.
-      return cv::Mat(r.height, r.width, m.type(), const_cast<std::uint8_t*>(m.ptr(r.y, r.x)), m.step[0]);
-    };
-    const auto part = [](const cv::Mat& h, const cv::Rect& whole, const cv::Rect& r) {
-      return h(cv::Rect(r.x - whole.x, r.y - whole.y, r.width, r.height));
-    };
-    const int border = cv::BORDER_REFLECT_101;
-    // The Gaussian on all it reads, isolated: OpenCV's fixed-point Gaussian rounds
-    // differently when it takes its border from a parent image (one grey level).
-    cv::Mat gdst = header(g_, o0), bdst = header(b_, o2), fdst = header(f_, o3);
-    cv::GaussianBlur(header(color, o0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize),
-                     p_.gaussian_sigma, p_.gaussian_sigma, border | cv::BORDER_ISOLATED);
-    cv::bilateralFilter(part(header(g_, o1), o1, o2), bdst, p_.bilateral_d, p_.bilateral_sigma_color,
-                        p_.bilateral_sigma_space, border);
-    cv::blur(part(header(b_, o2), o2, o3), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1),
-             border);
   }
 
   /// Runs of scan-row pixels above the support (holes bridged), grouped over the rows
@@ -1312,7 +1270,8 @@ class HardwareNotchDetector {
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;
   StereoNoiseModel<Scalar> noise_{};  // params().depth_noise in Scalar
-  cv::Mat g_, b_, f_;
+  detail::FilterChain chain_{};       // params().gaussian_* / bilateral_* / box_ksize
+  detail::BandFilterScratch filt_{};  // the filter stage's images
   cv::Rect iso_{};
   std::array<std::uint8_t, kMaxRow> cover_{};  // per isolation column: scan rows with a notch-wide run
   std::array<std::uint8_t, kMaxRow> blind_{};  // ... and rows under a run wider than any notch

@@ -41,10 +41,10 @@
  * intersected with the stack-top plane (height from depth, thesis 4.3 step 1) and moved
  * half an envelope thickness inward (docs/cell-model.md).
  *
- * Over 500 lines: the pipeline's stages (isolation, colour scan, candidates, sub-pixel
- * fit, depth evidence) are still private members of one class sharing its scratch
- * buffers; splitting them into detail stage headers with explicit scratch structs is
- * planned (docs/detection.md).
+ * Over 500 lines: the filter stage is detail/band_filter.hpp (its scratch images in
+ * detail::BandFilterScratch); the other stages (isolation, colour scan, candidates,
+ * sub-pixel fit, depth evidence) are still private members of one class sharing its
+ * scratch buffers, to be split the same way (docs/detection.md).
  */
 #pragma once
 
@@ -62,6 +62,7 @@
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/vision/depth_uncertainty.hpp"
 #include "stackpick/vision/detection_types.hpp"
+#include "stackpick/vision/detail/band_filter.hpp"
 #include "stackpick/vision/detail/detection_core.hpp"
 #include "stackpick/vision/notch_cell_geometry.hpp"
 #include "stackpick/vision/stack_dimensions.hpp"
@@ -172,12 +173,9 @@ class HardwareNotchDetector {
                         const NotchCellGeometry& cell = {})
       : p_((validate(params), params)), core_(camera, world_T_camera, depth_scale, params.roi, cell) {
     const cv::Size sz(camera.width(), camera.height());
-    g_.create(sz, CV_8UC3);
-    b_.create(sz, CV_8UC3);
-    f_.create(sz, CV_8UC3);
-    g_.setTo(0);
-    b_.setTo(0);
-    f_.setTo(0);
+    filt_.create(sz);
+    chain_ = {params.gaussian_ksize,        params.gaussian_sigma,        params.bilateral_d,
+              params.bilateral_sigma_color, params.bilateral_sigma_space, params.box_ksize};
     for (int i = 0; i < 256; ++i) lut_[std::size_t(i)] = float(255.0 * std::pow(i / 255.0, params.gamma));
     noise_.subpixel = Scalar(params.depth_noise.subpixel);
     noise_.baseline = Scalar(params.depth_noise.baseline);
@@ -193,7 +191,7 @@ class HardwareNotchDetector {
 
   /// The filtered image (thesis 4.2 step 3) as the last detect() left it: valid on the
   /// scan rows (and the whole isolation rectangle with filter_whole_roi).
-  const cv::Mat& filtered() const noexcept { return f_; }
+  const cv::Mat& filtered() const noexcept { return filt_.filtered; }
   /// The isolation rectangle of the last frame (thesis 4.2 step 2, Fig. 4.11a).
   const cv::Rect& isolation() const noexcept { return iso_; }
 
@@ -291,16 +289,31 @@ class HardwareNotchDetector {
     }
     // Step 3: filter what the scan reads (or, for the faithful variant, all of iso_).
     if (p_.filter_whole_roi) {
-      filter_region(color, iso_, 0, 0, 0);
+      detail::filter_band(color, iso_, iso_, chain_, filt_);
     } else if (zone_n >= 16) {
-      int r0 = 1 << 30, r1 = -(1 << 30);
-      for (int k = 0; k < nscan; ++k)
-        for (int u : {iso_.x + zone_i0, iso_.x + zone_i0 + zone_n - 1}) {
-          r0 = std::min(r0, scan_row(k, u));
-          r1 = std::max(r1, scan_row(k, u));
-        }
-      const cv::Rect r3 = cv::Rect(iso_.x + zone_i0, r0, zone_n, r1 - r0 + 1) & iso_;
-      if (r3.area() > 0) filter_region(color, r3, rx, rb, rg);
+      // The band of rows the scan reads, in column chunks where the line edge is slanted
+      // (a tilted camera): each chunk's band spans at most about kBandSlopeRows rows more
+      // than the scan rows themselves. The scan rows are linear in u, so a chunk's rows
+      // range over its two end columns.
+      const auto band_rows = [&](int ua, int ub, int& r0, int& r1) {
+        r0 = 1 << 30;
+        r1 = -(1 << 30);
+        for (int k = 0; k < nscan; ++k)
+          for (int u : {ua, ub}) {
+            r0 = std::min(r0, scan_row(k, u));
+            r1 = std::max(r1, scan_row(k, u));
+          }
+      };
+      const double spread = std::abs(double(box.edge_slope)) * double(zone_n);
+      const int chunks = 1 + int(spread / kBandSlopeRows);
+      const int cw = (zone_n + chunks - 1) / chunks;
+      for (int a = 0; a < zone_n; a += cw) {
+        const int ua = iso_.x + zone_i0 + a, ub = iso_.x + zone_i0 + std::min(a + cw, zone_n) - 1;
+        int r0 = 0, r1 = 0;
+        band_rows(ua, ub, r0, r1);
+        const cv::Rect r3 = cv::Rect(ua, r0, ub - ua + 1, r1 - r0 + 1) & iso_;
+        if (r3.area() > 0) detail::filter_band(color, iso_, r3, chain_, filt_);
+      }
     }
     // Steps 4–5: adaptive threshold and row scan.
     float contrast_max = 0;
@@ -367,7 +380,7 @@ class HardwareNotchDetector {
              i += 2) {
           const int r = rv[i];
           if (r < 0) continue;
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
+          const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(r, ux + i);
           for (int c = 0; c < 3; ++c) med_[std::size_t(c)][std::size_t(m)] = float(px[c]);
           ++m;
         }
@@ -380,6 +393,16 @@ class HardwareNotchDetector {
                 float(kBeltRefTolerance) * detail::colour_distance(detail::bgr(color, rt, ux + uc_i), ref);
         }
       }
+      // Whether each scan pixel is near the edge-on reference (the same test for every
+      // window that reads it).
+      for (int i = 0; i < n; ++i) {
+        bool near = false;
+        if (ref_tol > 0 && rv[i] >= 0) {
+          const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(rv[i], ux + i);
+          near = detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, ref) <= ref_tol;
+        }
+        near_ref_[std::size_t(i)] = near;
+      }
       for (int s = 0; s < nsamp; ++s) {
         const int ic = std::min(s * kStep, n - 1);
         const int i0 = std::max(0, ic - half), i1 = std::min(n - 1, ic + half);
@@ -388,11 +411,11 @@ class HardwareNotchDetector {
         const float otol = have_outer ? outer_tol_[std::size_t(s)] : -1.0f;
         for (int i = i0; i <= i1; i += 2) {
           nb += bl[i] ? 1 : 0;
-          if (rv[i] < 0) continue;
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(rv[i], ux + i);
-          const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
-          if (ref_tol > 0) nr += detail::colour_distance(col, ref) <= ref_tol ? 1 : 0;
-          if (otol > 0) no += detail::colour_distance(col, oref) <= otol ? 1 : 0;
+          nr += near_ref_[std::size_t(i)] ? 1 : 0;
+          if (otol > 0 && rv[i] >= 0) {
+            const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(rv[i], ux + i);
+            no += detail::colour_distance({{float(px[0]), float(px[1]), float(px[2])}}, oref) <= otol ? 1 : 0;
+          }
         }
         const bool only_belt = nb >= kMinBelt && nb < (i1 - i0) / 2 + 1;  // depth told some apart
         const bool near_ref = !only_belt && nr >= kMinBelt;
@@ -402,14 +425,14 @@ class HardwareNotchDetector {
         for (int i = i0; i <= i1; i += 2) {
           const int r = rv[i];
           if (r < 0 || (only_belt && !bl[i])) continue;
-          const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
+          const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(r, ux + i);
           const std::array<float, 3> col{{float(px[0]), float(px[1]), float(px[2])}};
-          if (near_ref && detail::colour_distance(col, ref) > ref_tol) continue;
+          if (near_ref && !near_ref_[std::size_t(i)]) continue;
           if (near_outer && detail::colour_distance(col, oref) > otol) continue;
-          for (int c = 0; c < 3; ++c) med_[std::size_t(c)][std::size_t(m)] = col[std::size_t(c)];
+          bytes_[std::size_t(m)] = px;
           if (++m >= kMedMax) break;
         }
-        bg_[std::size_t(s)] = detail::median_colour(med_, std::size_t(m));
+        bg_[std::size_t(s)] = byte_median_.median(bytes_.data(), m);
       }
       // Envelope colour just inside the line edge, per sample, for the contrast.
       for (int s = 0; s < nsamp; ++s) {
@@ -441,7 +464,7 @@ class HardwareNotchDetector {
         const float t = float(i - s * kStep) / float(kStep);
         const auto& a = bg_[std::size_t(s)];
         const auto& b = bg_[std::size_t(std::min(s + 1, nsamp - 1))];
-        const cv::Vec3b& px = f_.at<cv::Vec3b>(r, ux + i);
+        const cv::Vec3b& px = filt_.filtered.at<cv::Vec3b>(r, ux + i);
         float d2 = 0;
         for (int c = 0; c < 3; ++c) {
           const float bgc = a[std::size_t(c)] + t * (b[std::size_t(c)] - a[std::size_t(c)]);
@@ -621,34 +644,6 @@ class HardwareNotchDetector {
     fill_stack_dimensions(out, core_.camera(), core_.world_T_camera(),
                           Scalar(core_.cell().envelope_thickness), length, lead, core_.downstream_u());
     return DetectionStatus::Ok;
-  }
-
-  /// Gaussian → bilateral → box such that f_ is exact on r3 (see the file comment).
-  void filter_region(const cv::Mat& color, const cv::Rect& r3, int rx, int rb, int rg) noexcept {
-    const auto grow = [&](const cv::Rect& r, int d) {
-      return cv::Rect(r.x - d, r.y - d, r.width + 2 * d, r.height + 2 * d) & iso_;
-    };
-    const cv::Rect r2 = grow(r3, rx);
-    cv::Rect r1 = grow(r2, rb);
-    // OpenCV's vectorised bilateral filter computes a pixel in its SIMD body or its scalar
-    // tail depending on the pixel's column offset in the filtered region, and the two round
-    // differently: the bilateral region starts at a multiple of 16 columns from the
-    // isolation's left edge and ends at one or at the isolation's right edge, so every
-    // pixel takes the same path as when the whole isolation is filtered (bit-identity).
-    {
-      const int a = iso_.x + ((r1.x - iso_.x) / 16) * 16;
-      int e = iso_.x + ((r1.x + r1.width - iso_.x + 15) / 16) * 16;
-      if (e > iso_.x + iso_.width) e = iso_.x + iso_.width;
-      r1 = cv::Rect(a, r1.y, e - a, r1.height);
-    }
-    const cv::Rect r0 = grow(r1, rg);
-    const int border = cv::BORDER_REFLECT_101 | cv::BORDER_ISOLATED;
-    cv::Mat gdst = g_(r0), bdst = b_(r1), fdst = f_(r2);
-    cv::GaussianBlur(color(r0), gdst, cv::Size(p_.gaussian_ksize, p_.gaussian_ksize), p_.gaussian_sigma,
-                     p_.gaussian_sigma, border);
-    cv::bilateralFilter(g_(r1), bdst, p_.bilateral_d, p_.bilateral_sigma_color, p_.bilateral_sigma_space,
-                        border);
-    cv::blur(b_(r2), fdst, cv::Size(p_.box_ksize, p_.box_ksize), cv::Point(-1, -1), border);
   }
 
   /// Runs of scan-row pixels above the support (holes bridged), grouped over the rows
@@ -1269,12 +1264,14 @@ class HardwareNotchDetector {
   static constexpr int kMinTopPatch = 16;
   static constexpr int kMinFacesSeen =
       2;  // faces placed in depth before depth may veto a colour run  // readings needed for a local stack-top height
-  static constexpr int kZoneStep = 32;  // column step of the colour-zone search (px)
+  static constexpr int kZoneStep = 32;         // column step of the colour-zone search (px)
+  static constexpr double kBandSlopeRows = 8;  // rows a filtered chunk may add to the scan band (px)
 
   HardwareNotchParams p_;
   detail::DetectionCore<Scalar> core_;
   StereoNoiseModel<Scalar> noise_{};  // params().depth_noise in Scalar
-  cv::Mat g_, b_, f_;
+  detail::FilterChain chain_{};       // params().gaussian_* / bilateral_* / box_ksize
+  detail::BandFilterScratch filt_{};  // the filter stage's images
   cv::Rect iso_{};
   std::array<std::uint8_t, kMaxRow> cover_{};  // per isolation column: scan rows with a notch-wide run
   std::array<std::uint8_t, kMaxRow> blind_{};  // ... and rows under a run wider than any notch
@@ -1287,11 +1284,14 @@ class HardwareNotchDetector {
   std::array<int, kMaxRow> rowv_{};
   std::array<float, kMaxRow> score_{};
   std::array<bool, kMaxRow> belt_{};
+  std::array<bool, kMaxRow> near_ref_{};  // scan pixels near the edge-on belt reference
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> bg_{};
   std::array<float, kMaxRow / kStep + 2> contrast_{};
   std::array<std::array<float, 3>, kMaxRow / kStep + 2> outer_bg_{};  // the outermost scan row's belt colour
   std::array<float, kMaxRow / kStep + 2> outer_tol_{};                // ... and its belt tolerance
   std::array<std::array<float, kMedMax>, 3> med_{};
+  std::array<cv::Vec3b, kMedMax> bytes_{};  // 8-bit colours for the running belt median
+  detail::ByteMedian byte_median_{};
   std::array<float, kMaxFit> fx_{}, fy_{}, fw_{};
   std::array<bool, kMaxFit> wide_{};
   std::array<float, 256> lut_{};

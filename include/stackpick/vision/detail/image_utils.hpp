@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include <opencv2/core.hpp>
 
@@ -79,6 +80,43 @@ std::array<float, 3> median_colour(std::array<std::array<float, N>, 3>& ch, std:
   }
   return out;
 }
+
+/**
+ * @brief Per-channel median of 8-bit colours by counting: the same value as
+ * median_colour() on the same colours as floats (the element of rank n/2), without its
+ * data-dependent branches. Four interleaved count tables over the values' own range
+ * break the store-to-load chains of repeated values (a belt is nearly one colour).
+ */
+class ByteMedian {
+ public:
+  /// Per-channel median of @p n colours at @p px (n ≥ 0; n = 0 gives zeros).
+  std::array<float, 3> median(const cv::Vec3b* px, int n) noexcept {
+    std::array<float, 3> out{{0, 0, 0}};
+    if (n <= 0) return out;
+    for (int c = 0; c < 3; ++c) {
+      int lo = 255, hi = 0;
+      for (int i = 0; i < n; ++i) {
+        lo = std::min(lo, int(px[i][c]));
+        hi = std::max(hi, int(px[i][c]));
+      }
+      for (int i = 0; i < n; ++i) ++count_[std::size_t(i & 3)][std::size_t(px[i][c])];
+      // The element of rank n/2 (0-based): the first value whose cumulative count exceeds it.
+      const int rank = n / 2;
+      int acc = 0, v = lo;
+      for (; v < hi; ++v) {
+        acc += count_[0][std::size_t(v)] + count_[1][std::size_t(v)] + count_[2][std::size_t(v)] +
+               count_[3][std::size_t(v)];
+        if (acc > rank) break;
+      }
+      out[std::size_t(c)] = float(v);
+      for (auto& t : count_) std::fill(t.begin() + lo, t.begin() + hi + 1, std::uint16_t(0));
+    }
+    return out;
+  }
+
+ private:
+  std::array<std::array<std::uint16_t, 256>, 4> count_{};
+};
 
 /// Least-squares line y = a + b x through weighted points with iterative rejection of
 /// points farther than max(min_tol, 3·MAD) from the fit. Returns false with fewer than

@@ -42,12 +42,16 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
+
+#include <Eigen/LU>
 
 #include "stackpick/core/check.hpp"
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/execution/types.hpp"
 #include "stackpick/kinematics/ur_ik.hpp"
+#include "stackpick/motion/velocity_ramp.hpp"
 #include "stackpick/pick/cycle.hpp"
 #include "stackpick/planning/blended_transfer.hpp"
 #include "stackpick/planning/transfer.hpp"
@@ -85,6 +89,25 @@ struct ExecutorParams {
   /// Setpoints for the next trajectory sample or event within the period instead of
   /// exactly one period ahead (for simulations that step to ExecutorOutput::next_time).
   bool event_aligned = false;
+  /// Acceleration-limited velocity transitions: every servo phase is entered from the
+  /// velocity the arm has (the previous phase's, or rest) with a linear ramp that keeps
+  /// the phase's duration and displacement (motion/velocity_ramp.hpp), and a move commanded
+  /// while the arm still moves (the lift after the belt-following grasp, the move out of
+  /// the box after the zig-zag) first brakes it to rest along its joint velocity. false:
+  /// the constant twists and moves from rest as commanded (velocity steps at every change).
+  bool limit_acceleration = true;
+  /// m/s², the tool point's acceleration in those ramps. Ours: 2.5. The zig-zag of Table
+  /// 6.3's best trial (X 0.05 m/s, amplitude 5 mm, legs of 0.2 s) needs at least 2 m/s² to
+  /// keep its amplitude at its period (docs/execution.md "Velocity transitions"); the other
+  /// servo phases change by ≤ 0.06 m/s and would fit UR's movel default of 1.2 m/s².
+  Scalar ramp_linear_acceleration = Scalar(2.5);
+  /// rad/s², the tool's angular acceleration in those ramps (the pick's phases do not
+  /// rotate). Ours: 5.
+  Scalar ramp_angular_acceleration = Scalar(5);
+  /// The fraction of transfer.joint_acceleration (the table's joint limit) the ramps may
+  /// use on each joint, in (0, 1]: the joint-speed change is J⁻¹·ΔV at the ramp's start,
+  /// and the margin covers J changing over the ramp. Ours: 0.9.
+  Scalar ramp_joint_fraction = Scalar(0.9);
 };
 
 STACKPICK_DOUBLE_ALIAS(ExecutorParams);
@@ -98,6 +121,10 @@ template <typename Scalar>
 void validate(const ExecutorParams<Scalar>& p) {
   check_positive(p.control_period, "executor.control_period");
   check_non_negative(p.command_lead, "executor.command_lead");
+  check_positive(p.ramp_linear_acceleration, "executor.ramp_linear_acceleration");
+  check_positive(p.ramp_angular_acceleration, "executor.ramp_angular_acceleration");
+  check_positive(p.ramp_joint_fraction, "executor.ramp_joint_fraction");
+  STACKPICK_CHECK(p.ramp_joint_fraction <= Scalar(1), "executor.ramp_joint_fraction", "must be <= 1");
   TransferParams<Scalar> tp = p.transfer;
   tp.sample_period = p.control_period;
   validate(tp);
@@ -157,6 +184,16 @@ struct ExecutionStats {
   Scalar min_clearance = std::numeric_limits<Scalar>::infinity();
   /// "body / obstacle" at min_clearance
   std::string min_clearance_pair;
+  int servo_ramps = 0;  ///< servo phases entered with a velocity ramp (limit_acceleration)
+  /// servo phases too short for their ramp to keep the displacement (the acceleration
+  /// limit kept, the phase falls short by its displacement error)
+  int servo_ramp_shortfalls = 0;
+  Scalar max_servo_shortfall = Scalar(0);  ///< m, largest such displacement error of the tool point
+  int brakes = 0;  ///< moves that started by braking a moving arm (limit_acceleration)
+  Scalar brake_time = Scalar(0);  ///< s, total time spent braking before moves
+  /// largest |Δq̇_i / Δt| / transfer.joint_acceleration between consecutive servo commands
+  /// (and from the velocity the servo phase started at)
+  Scalar max_servo_acceleration_ratio = Scalar(0);
 };
 
 /// What step() returns.
@@ -231,6 +268,7 @@ class MotionExecutor {
       if (mode_ != Mode::Idle && active_id_ != 0 && !stopped_) failure_ = ExecutionFailure::RobotStopped;
       stopped_ = true;
       have_sent_ = false;
+      have_motion_ = false;
       mode_ = Mode::Idle;
       chain_legs_ = 0;
       hold_q_ = qm;
@@ -252,6 +290,11 @@ class MotionExecutor {
     advance(in, out);
     sent_q_ = out.command.q;
     have_sent_ = true;
+    if (!out.command.hold) {
+      motion_qdot_ = out.command.qdot;
+      motion_time_ = out.command.time;
+      have_motion_ = true;
+    }
     out.robot = robot_state(qm);
     out.failure = failure_;
     out.completed_at = completed_at_;
@@ -386,8 +429,11 @@ class MotionExecutor {
         servo_steps_ =
             std::max(1, static_cast<int>(std::ceil(seg_.duration / p_.control_period - Scalar(1e-9))));
         servo_done_ = 0;
-        if (!(seg_.duration > Scalar(0)) || !std::isfinite(seg_.duration))
+        if (!(seg_.duration > Scalar(0)) || !std::isfinite(seg_.duration)) {
           fail(ExecutionFailure::InvalidInput, qm);
+          return;
+        }
+        start_ramp(t, qm);
         return;
       case CommandType::Gripper:
         mode_ = Mode::Gripper;
@@ -406,11 +452,104 @@ class MotionExecutor {
     }
   }
 
+  /// rad/s, the joint velocity the arm has at @p t: the last moving setpoint's while it
+  /// is at most one period old, else rest (always rest without limit_acceleration).
+  JointVector moving_velocity(Scalar t) const noexcept {
+    if (!p_.limit_acceleration || !have_motion_ ||
+        !(t <= motion_time_ + p_.control_period * Scalar(1.000001)))
+      return JointVector::Zero();
+    return motion_qdot_;
+  }
+
+  /// The geometric Jacobian (base axes, tool point) at @p q.
+  Eigen::Matrix<Scalar, 6, 6> jacobian(const JointVector& q) const noexcept {
+    Pose<Scalar> T;
+    typename std::decay_t<decltype(ik_.chain())>::Jacobian J;
+    ik_.chain().forward_and_jacobian(q, T, J);
+    return J;
+  }
+
+  /// s, the shortest ramp within the limits for the twist change @p dv needing @p dq.
+  Scalar ramp_time(const Vector6<Scalar>& dv, const JointVector& dq) const noexcept {
+    return ramp_time_for(dv, dq, p_.ramp_linear_acceleration, p_.ramp_angular_acceleration,
+                         tp_.joint_acceleration * p_.ramp_joint_fraction);
+  }
+
+  /// Plans the servo phase's ramp from the arm's velocity at @p t (joints @p q) to its twist.
+  void start_ramp(Scalar t, const JointVector& q) noexcept {
+    const Vector6<Scalar> ref = twist_base_.coeffs();
+    servo_qdot_prev_ = moving_velocity(t);
+    if (!p_.limit_acceleration) {
+      ramp_ = plan_phase_ramp<Scalar, 6>(ref, ref, seg_.duration, Scalar(0));
+      return;
+    }
+    const Eigen::Matrix<Scalar, 6, 6> J = jacobian(q);
+    const Vector6<Scalar> v0 = J * servo_qdot_prev_;
+    const Vector6<Scalar> dv = ref - v0;
+    const JointVector dq = J.partialPivLu().solve(dv);
+    ramp_ = plan_phase_ramp<Scalar, 6>(v0, ref, seg_.duration, ramp_time(dv, dq));
+    if (ramp_.ramp_time > Scalar(0)) ++stats_.servo_ramps;
+    if (!ramp_.preserves_displacement) {
+      ++stats_.servo_ramp_shortfalls;
+      stats_.max_servo_shortfall =
+          std::max(stats_.max_servo_shortfall, Scalar(ramp_.displacement_error().template head<3>().norm()));
+    }
+  }
+
+  /// Brakes a moving arm at @p q0 to rest along its joint velocity before a move (joint
+  /// accelerations constant, within the ramp limits): fills brake_t_ (s since the start,
+  /// one sample per period, the last at the stop) and brake_q_, returns the joints at rest
+  /// (@p q0 when the arm is at rest).
+  JointVector plan_brake(Scalar t, const JointVector& q0) {
+    brake_t_.clear();
+    brake_q_.clear();
+    const JointVector v = moving_velocity(t);
+    if (!(v.cwiseAbs().maxCoeff() > Scalar(1e-9))) return q0;
+    const Vector6<Scalar> tw = jacobian(q0) * v;
+    const Scalar tau = ramp_time(tw, v);
+    if (!std::isfinite(tau) || !(tau > Scalar(0))) return q0;
+    const int n = std::max(1, static_cast<int>(std::ceil(tau / p_.control_period - Scalar(1e-9))));
+    for (int k = 1; k <= n; ++k) {
+      const Scalar s = k == n ? tau : p_.control_period * static_cast<Scalar>(k);
+      brake_t_.push_back(s);
+      brake_q_.push_back(q0 + v * (s - s * s / (Scalar(2) * tau)));
+    }
+    ++stats_.brakes;
+    stats_.brake_time += tau;
+    return q0 + v * (tau / Scalar(2));
+  }
+
+  /// Takes a plan (samples relative to its start) that starts @p offset after @p t, after
+  /// the brake (if any) and a hold at its end; returns the plan's absolute start.
+  Scalar take_plan(const std::vector<Scalar>& plan_time, const std::vector<JointVector>& plan_q, Scalar t,
+                   Scalar offset) {
+    if (brake_t_.empty()) {
+      time_ = plan_time;
+      q_ = plan_q;
+      traj_t0_ = t + offset;
+      return traj_t0_;
+    }
+    time_ = brake_t_;
+    q_ = brake_q_;
+    if (offset > brake_t_.back() + Scalar(1e-12)) {  // hold at rest until the plan starts
+      time_.push_back(offset);
+      q_.push_back(brake_q_.back());
+    }
+    for (std::size_t i = 0; i < plan_time.size(); ++i) {
+      time_.push_back(offset + plan_time[i]);
+      q_.push_back(plan_q[i]);
+    }
+    traj_t0_ = t;
+    return t + offset;
+  }
+
   void start_move(const CycleCommand<Scalar>& cmd, const MotionChain<Scalar>& chain, Scalar t,
                   const JointVector& qm) noexcept {
     q_start_ = qm;
     hold_q_ = qm;
     try {
+      const JointVector qb = plan_brake(t, qm);  // the joints the plan starts from, at rest
+      const Scalar tb = brake_t_.empty() ? Scalar(0) : brake_t_.back();
       // a chain with a blend allowance: plan the whole chain as one sequence
       bool blendable = p_.blend && cmd.chain_index == 0 && cmd.chain_id == chain.id && chain.count > 1;
       if (blendable) {
@@ -427,25 +566,24 @@ class MotionExecutor {
           steps_.push_back(make_step(m.kind, m.goal, d, m.exact, m.blend_radius));
         }
         steps_.back().blend_radius = Scalar(0);
-        TransferParams<Scalar> tb = tp_;
-        tb.start_time = t;
-        BlendedTransferPlan<Scalar> plan = plan_blended_transfer(ik_, qm, steps_, tb);
+        TransferParams<Scalar> tbp = tp_;
+        tbp.start_time = t + tb;
+        BlendedTransferPlan<Scalar> plan = plan_blended_transfer(ik_, qb, steps_, tbp);
         const MotionIntent<Scalar>& last = chain.moves[static_cast<std::size_t>(chain.count - 1)];
-        Scalar t0 = t;
+        Scalar t0 = t + tb;
         bool ok = plan.ok();
         if (ok && last.exact && last.deadline >= Scalar(0)) {
           t0 = last.deadline - plan.duration;  // end exactly at the deadline: hold until then
-          ok = t0 - t >= Scalar(-1e-9);
+          ok = t0 - (t + tb) >= Scalar(-1e-9);
           // the hold shifts the motion in time against the moving obstacles: check it there
-          if (ok && tp_.obstacle_check != nullptr && t0 > t) {
-            plan.clearance = tp_.obstacle_check->check(qm, plan.q, plan.time, t0);
+          if (ok && tp_.obstacle_check != nullptr && t0 > t + tb) {
+            plan.clearance = tp_.obstacle_check->check(qb, plan.q, plan.time, t0);
             ok = plan.clearance.clear;
           }
         }
         // not ok (a step's plan, the deadline or a collision): the first move alone below
         if (ok) {
-          time_ = plan.time;
-          q_ = plan.q;
+          const Scalar plan_t0 = take_plan(plan.time, plan.q, t, std::max(t0, t + tb) - t);
           legs_ = plan.steps;
           for (const auto& s : legs_) count(s, false);
           clearance(plan.clearance);
@@ -456,13 +594,12 @@ class MotionExecutor {
           stats_.max_speed_ratio = std::max(stats_.max_speed_ratio, plan.max_speed_ratio);
           stats_.max_acceleration_ratio =
               std::max(stats_.max_acceleration_ratio, plan.max_acceleration_ratio);
-          traj_t0_ = std::max(t0, t);
           chain_legs_ = chain.count;
           chain_id_ = chain.id;
           leg_end_.assign(static_cast<std::size_t>(chain.count), Scalar(0));
           leg_start_.assign(static_cast<std::size_t>(chain.count), Scalar(0));
           for (int k = 0; k < chain.count; ++k) {
-            leg_end_[static_cast<std::size_t>(k)] = traj_t0_ + plan.step_end[static_cast<std::size_t>(k)];
+            leg_end_[static_cast<std::size_t>(k)] = plan_t0 + plan.step_end[static_cast<std::size_t>(k)];
             leg_start_[static_cast<std::size_t>(k)] =
                 k == 0 ? traj_t0_ : leg_end_[static_cast<std::size_t>(k - 1)];
           }
@@ -477,8 +614,8 @@ class MotionExecutor {
       TransferParams<Scalar> tp = tp_;
       tp.joint_space_first = s.joint_space_first;
       tp.allow_joint_fallback = s.allow_joint_fallback;
-      tp.start_time = t;
-      TransferPlan<Scalar> plan = plan_transfer(ik_, qm, s.goal, s.duration, s.timing, tp);
+      tp.start_time = t + tb;
+      TransferPlan<Scalar> plan = plan_transfer(ik_, qb, s.goal, s.duration, s.timing, tp);
       if (!plan.ok()) {
         if (plan.status == TransferStatus::Collision) ++stats_.collision_refusals;
         fail(failure_of(plan.status), qm);
@@ -487,12 +624,10 @@ class MotionExecutor {
         return;
       }
       count(plan);
-      time_ = plan.time;
-      q_ = plan.q;
+      const Scalar plan_t0 = take_plan(plan.time, plan.q, t, tb);
+      leg_end_.assign(1, plan_t0 + plan.time.back());
       legs_.clear();
       legs_.push_back(std::move(plan));
-      traj_t0_ = t;
-      leg_end_.assign(1, t + time_.back());
       leg_start_.assign(1, t);
       cursor_ = 0;
       mode_ = Mode::Trajectory;
@@ -564,7 +699,8 @@ class MotionExecutor {
         const Scalar dt = servo_done_ + 1 == servo_steps_
                               ? seg_.duration - p_.control_period * static_cast<Scalar>(servo_steps_ - 1)
                               : p_.control_period;
-        const auto r = servo_.step(servo_q_, twist_base_, dt);
+        const Scalar s0 = p_.control_period * static_cast<Scalar>(servo_done_);
+        const auto r = servo_.step(servo_q_, Twist<Scalar>(ramp_.mean_velocity(s0, s0 + dt)), dt);
         if (r.status == ServoStatus::HaltedAtJointLimit || r.status == ServoStatus::HaltedAtSingularity ||
             r.status == ServoStatus::RejectedInput || !(dt > Scalar(0))) {
           fail(ExecutionFailure::ServoHalted, servo_q_);
@@ -576,6 +712,10 @@ class MotionExecutor {
         const Scalar ratio =
             (r.joint_velocity.cwiseAbs().array() / ik_.chain().limits().max_velocity.array()).maxCoeff();
         stats_.max_speed_ratio = std::max(stats_.max_speed_ratio, ratio);
+        stats_.max_servo_acceleration_ratio =
+            std::max(stats_.max_servo_acceleration_ratio,
+                     (r.joint_velocity - servo_qdot_prev_).cwiseAbs().maxCoeff() / dt / tp_.joint_acceleration);
+        servo_qdot_prev_ = r.joint_velocity;
         out.command.time = t + dt;
         out.command.q = servo_q_;
         out.command.qdot = r.joint_velocity;
@@ -623,8 +763,10 @@ class MotionExecutor {
   std::uint32_t active_id_ = 0, completed_id_ = 0, failed_id_ = 0, blending_id_ = 0, stop_id_ = 0;
   ExecutionFailure failure_ = ExecutionFailure::None;
   Scalar completed_at_ = Scalar(-1), motion_start_ = Scalar(0);
-  bool stopped_ = false, have_sent_ = false;
+  bool stopped_ = false, have_sent_ = false, have_motion_ = false;
   JointVector sent_q_ = JointVector::Zero();
+  JointVector motion_qdot_ = JointVector::Zero();  // the last moving setpoint's velocity
+  Scalar motion_time_ = Scalar(0);                  // s, its time
   GripperAction gripper_pending_ = GripperAction::None, active_gripper_ = GripperAction::None;
   JointVector hold_q_ = JointVector::Zero();
   // trajectory
@@ -632,6 +774,8 @@ class MotionExecutor {
   std::vector<TransferPlan<Scalar>> legs_;
   std::vector<Scalar> time_, leg_end_, leg_start_;
   std::vector<JointVector> q_;
+  std::vector<Scalar> brake_t_;
+  std::vector<JointVector> brake_q_;
   JointVector q_start_ = JointVector::Zero();
   Scalar traj_t0_ = Scalar(0);
   std::size_t cursor_ = 0;
@@ -643,6 +787,8 @@ class MotionExecutor {
   JointVector servo_q_ = JointVector::Zero();
   Scalar servo_t0_ = Scalar(0);
   int servo_steps_ = 0, servo_done_ = 0;
+  PhaseRamp<Scalar, 6> ramp_;
+  JointVector servo_qdot_prev_ = JointVector::Zero();
   // wait
   Scalar wait_until_ = Scalar(0);
 };

@@ -211,8 +211,9 @@ struct ExecutorOutput {
   /// holds until then)
   Scalar motion_start = Scalar(0);
   /// s, when the executor wants its next step(): the next sample or event, at most one
-  /// period ahead; equal to the input time when a command just completed (step the
-  /// cycle again at once to get the next)
+  /// period ahead (event_aligned with limit_acceleration: two, a sample less than a
+  /// period before the next is stepped over); equal to the input time when a command
+  /// just completed (step the cycle again at once to get the next)
   Scalar next_time = Scalar(0);
 };
 
@@ -429,6 +430,11 @@ class MotionExecutor {
         servo_steps_ =
             std::max(1, static_cast<int>(std::ceil(seg_.duration / p_.control_period - Scalar(1e-9))));
         servo_done_ = 0;
+        // stepped every period (not event-aligned), a phase whose end falls between two
+        // steps would pause until the next one: run whole periods, the displacement kept
+        servo_duration_ = p_.limit_acceleration && !p_.event_aligned
+                              ? p_.control_period * static_cast<Scalar>(servo_steps_)
+                              : seg_.duration;
         if (!(seg_.duration > Scalar(0)) || !std::isfinite(seg_.duration)) {
           fail(ExecutionFailure::InvalidInput, qm);
           return;
@@ -477,17 +483,23 @@ class MotionExecutor {
 
   /// Plans the servo phase's ramp from the arm's velocity at @p t (joints @p q) to its twist.
   void start_ramp(Scalar t, const JointVector& q) noexcept {
-    const Vector6<Scalar> ref = twist_base_.coeffs();
     servo_qdot_prev_ = moving_velocity(t);
+    // a phase that fell short (too short for its ramp) hands its shortfall to the next
+    // one, while the servo phases follow each other: the zig-zag stays centred
+    if (!(servo_qdot_prev_.cwiseAbs().maxCoeff() > Scalar(0)) || !p_.limit_acceleration) servo_debt_.setZero();
+    const Vector6<Scalar> ref =
+        twist_base_.coeffs() * (seg_.duration / servo_duration_) + servo_debt_ / servo_duration_;
     if (!p_.limit_acceleration) {
-      ramp_ = plan_phase_ramp<Scalar, 6>(ref, ref, seg_.duration, Scalar(0));
+      ramp_ = plan_phase_ramp<Scalar, 6>(ref, ref, servo_duration_, Scalar(0));
       return;
     }
     const Eigen::Matrix<Scalar, 6, 6> J = jacobian(q);
     const Vector6<Scalar> v0 = J * servo_qdot_prev_;
     const Vector6<Scalar> dv = ref - v0;
     const JointVector dq = J.partialPivLu().solve(dv);
-    ramp_ = plan_phase_ramp<Scalar, 6>(v0, ref, seg_.duration, ramp_time(dv, dq));
+    ramp_ = plan_phase_ramp<Scalar, 6>(v0, ref, servo_duration_, ramp_time(dv, dq));
+    servo_debt_ = -ramp_.displacement_error();
+    if (!servo_debt_.allFinite()) servo_debt_.setZero();
     if (ramp_.ramp_time > Scalar(0)) ++stats_.servo_ramps;
     if (!ramp_.preserves_displacement) {
       ++stats_.servo_ramp_shortfalls;
@@ -506,11 +518,14 @@ class MotionExecutor {
     const JointVector v = moving_velocity(t);
     if (!(v.cwiseAbs().maxCoeff() > Scalar(1e-9))) return q0;
     const Vector6<Scalar> tw = jacobian(q0) * v;
-    const Scalar tau = ramp_time(tw, v);
-    if (!std::isfinite(tau) || !(tau > Scalar(0))) return q0;
-    const int n = std::max(1, static_cast<int>(std::ceil(tau / p_.control_period - Scalar(1e-9))));
+    const Scalar tau_min = ramp_time(tw, v);
+    if (!std::isfinite(tau_min) || !(tau_min > Scalar(0))) return q0;
+    // whole periods: a short last interval would make the measured speeds (means over
+    // the sample intervals) change abruptly at the stop
+    const int n = std::max(1, static_cast<int>(std::ceil(tau_min / p_.control_period - Scalar(1e-9))));
+    const Scalar tau = p_.control_period * static_cast<Scalar>(n);
     for (int k = 1; k <= n; ++k) {
-      const Scalar s = k == n ? tau : p_.control_period * static_cast<Scalar>(k);
+      const Scalar s = p_.control_period * static_cast<Scalar>(k);
       brake_t_.push_back(s);
       brake_q_.push_back(q0 + v * (s - s * s / (Scalar(2) * tau)));
     }
@@ -661,8 +676,15 @@ class MotionExecutor {
     const Scalar s = t - traj_t0_;
     if (s < Scalar(0)) return std::min(next, traj_t0_);
     auto it = std::upper_bound(time_.begin(), time_.end(), s + Scalar(1e-12));
-    if (it != time_.end()) next = std::min(next, traj_t0_ + *it);
-    return next;
+    if (it == time_.end()) return next;
+    // a sample less than a period before the next one (a leg's end off the period grid)
+    // is stepped over: after a shorter interval the measured speeds (means over the
+    // intervals) change by more than the plan's acceleration times the interval
+    if (p_.limit_acceleration && it + 1 != time_.end() &&
+        *(it + 1) - *it < p_.control_period * Scalar(1 - 1e-6) &&
+        *(it + 1) - s <= Scalar(2) * p_.control_period)
+      return traj_t0_ + *(it + 1);
+    return std::min(next, traj_t0_ + *it);
   }
 
   void advance(const ExecutorInput<Scalar>& in, ExecutorOutput<Scalar>& out) noexcept {
@@ -689,7 +711,7 @@ class MotionExecutor {
       }
       case Mode::Servo: {
         if (servo_done_ >= servo_steps_) {
-          complete(servo_t0_ + seg_.duration);
+          complete(servo_t0_ + servo_duration_);
           mode_ = Mode::Idle;
           hold_q_ = servo_q_;
           out.command = hold_command(t, servo_q_);
@@ -697,7 +719,7 @@ class MotionExecutor {
           return;
         }
         const Scalar dt = servo_done_ + 1 == servo_steps_
-                              ? seg_.duration - p_.control_period * static_cast<Scalar>(servo_steps_ - 1)
+                              ? servo_duration_ - p_.control_period * static_cast<Scalar>(servo_steps_ - 1)
                               : p_.control_period;
         const Scalar s0 = p_.control_period * static_cast<Scalar>(servo_done_);
         const auto r = servo_.step(servo_q_, Twist<Scalar>(ramp_.mean_velocity(s0, s0 + dt)), dt);
@@ -735,6 +757,7 @@ class MotionExecutor {
           if (last) {
             mode_ = Mode::Idle;
             chain_legs_ = 0;
+            motion_qdot_.setZero();  // plans end at rest
             hold_q_ = q_.back();
             out.command = hold_command(t, hold_q_);
             return;
@@ -787,7 +810,9 @@ class MotionExecutor {
   JointVector servo_q_ = JointVector::Zero();
   Scalar servo_t0_ = Scalar(0);
   int servo_steps_ = 0, servo_done_ = 0;
+  Scalar servo_duration_ = Scalar(0);  // s, the phase as executed (whole periods when not event-aligned)
   PhaseRamp<Scalar, 6> ramp_;
+  Vector6<Scalar> servo_debt_ = Vector6<Scalar>::Zero();  // m, rad: displacement the last phase fell short
   JointVector servo_qdot_prev_ = JointVector::Zero();
   // wait
   Scalar wait_until_ = Scalar(0);

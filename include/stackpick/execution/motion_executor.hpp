@@ -189,7 +189,7 @@ struct ExecutionStats {
   /// limit kept, the phase falls short by its displacement error)
   int servo_ramp_shortfalls = 0;
   Scalar max_servo_shortfall = Scalar(0);  ///< m, largest such displacement error of the tool point
-  int brakes = 0;  ///< moves that started by braking a moving arm (limit_acceleration)
+  int brakes = 0;                 ///< moves that started by braking a moving arm (limit_acceleration)
   Scalar brake_time = Scalar(0);  ///< s, total time spent braking before moves
   /// largest |Δq̇_i / Δt| / transfer.joint_acceleration between consecutive servo commands
   /// (and from the velocity the servo phase started at)
@@ -486,7 +486,8 @@ class MotionExecutor {
     servo_qdot_prev_ = moving_velocity(t);
     // a phase that fell short (too short for its ramp) hands its shortfall to the next
     // one, while the servo phases follow each other: the zig-zag stays centred
-    if (!(servo_qdot_prev_.cwiseAbs().maxCoeff() > Scalar(0)) || !p_.limit_acceleration) servo_debt_.setZero();
+    if (!(servo_qdot_prev_.cwiseAbs().maxCoeff() > Scalar(0)) || !p_.limit_acceleration)
+      servo_debt_.setZero();
     const Vector6<Scalar> ref =
         twist_base_.coeffs() * (seg_.duration / servo_duration_) + servo_debt_ / servo_duration_;
     if (!p_.limit_acceleration) {
@@ -734,9 +735,9 @@ class MotionExecutor {
         const Scalar ratio =
             (r.joint_velocity.cwiseAbs().array() / ik_.chain().limits().max_velocity.array()).maxCoeff();
         stats_.max_speed_ratio = std::max(stats_.max_speed_ratio, ratio);
-        stats_.max_servo_acceleration_ratio =
-            std::max(stats_.max_servo_acceleration_ratio,
-                     (r.joint_velocity - servo_qdot_prev_).cwiseAbs().maxCoeff() / dt / tp_.joint_acceleration);
+        stats_.max_servo_acceleration_ratio = std::max(
+            stats_.max_servo_acceleration_ratio,
+            (r.joint_velocity - servo_qdot_prev_).cwiseAbs().maxCoeff() / dt / tp_.joint_acceleration);
         servo_qdot_prev_ = r.joint_velocity;
         out.command.time = t + dt;
         out.command.q = servo_q_;
@@ -789,7 +790,7 @@ class MotionExecutor {
   bool stopped_ = false, have_sent_ = false, have_motion_ = false;
   JointVector sent_q_ = JointVector::Zero();
   JointVector motion_qdot_ = JointVector::Zero();  // the last moving setpoint's velocity
-  Scalar motion_time_ = Scalar(0);                  // s, its time
+  Scalar motion_time_ = Scalar(0);                 // s, its time
   GripperAction gripper_pending_ = GripperAction::None, active_gripper_ = GripperAction::None;
   JointVector hold_q_ = JointVector::Zero();
   // trajectory

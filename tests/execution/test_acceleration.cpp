@@ -99,9 +99,7 @@ Run run(const UrInverseKinematics<double>& ik, const ExecutorParamsd& ep, const 
 }
 
 /// The servo phases of a pick at the cell's touchdown point, 0.019 m/s belt.
-ServoPland pick_phases() {
-  return plan_servo_phases(tool_down(0.672, -0.1, 0.1), 0.019, -1.0, 0.00239);
-}
+ServoPland pick_phases() { return plan_servo_phases(tool_down(0.672, -0.1, 0.1), 0.019, -1.0, 0.00239); }
 
 }  // namespace
 
@@ -127,7 +125,8 @@ TEST_CASE("a lift from the belt-following grasp keeps the joint acceleration lim
   const std::vector<CycleOutputd> cmds = {servo_command(1, follow), line_command(2, at_lift, up, 0.4)};
   const Run limited = run(ik, ep, q0, cmds);
   INFO("event aligned " << aligned << ", worst at t = " << limited.worst_time << " s, command "
-                        << limited.worst_command << ", ends " << limited.end_time[0] << " " << limited.end_time[1]);
+                        << limited.worst_command << ", ends " << limited.end_time[0] << " "
+                        << limited.end_time[1]);
   CHECK(limited.worst_acceleration <= ep.transfer.joint_acceleration * (1 + 1e-3));
   CHECK(limited.stats.brakes == 1);
   CHECK(limited.stats.servo_ramps == 1);
@@ -179,7 +178,8 @@ TEST_CASE("the servo phases keep the joint acceleration limit and end where the 
   steps.limit_acceleration = false;
   const Run stepped = run(ik, steps, q0, cmds);
   if (period == 0.002) CHECK(stepped.worst_acceleration > 2 * ep.transfer.joint_acceleration);
-  for (std::size_t k = 0; k < 5; ++k) CHECK((stepped.end_position[k] - limited.end_position[k]).norm() < 2e-5);
+  for (std::size_t k = 0; k < 5; ++k)
+    CHECK((stepped.end_position[k] - limited.end_position[k]).norm() < 2e-5);
 }
 
 TEST_CASE("the zig-zag retract keeps the joint acceleration limit, its rise and its centre",
@@ -225,8 +225,8 @@ TEST_CASE("the zig-zag retract keeps the joint acceleration limit, its rise and 
                 << " legs short, the largest by " << 1e3 * r.stats.max_servo_shortfall << " mm");
   CHECK(x_max <= zp.amplitude + 1e-4);
   CHECK(x_min >= -zp.amplitude - 1e-4);
-  CHECK(x_max - x_min >= zp.amplitude);        // it still zig-zags, at least half the amplitude each side
-  CHECK(std::abs(x_max + x_min) < 1e-3);       // about the release point
+  CHECK(x_max - x_min >= zp.amplitude);         // it still zig-zags, at least half the amplitude each side
+  CHECK(std::abs(x_max + x_min) < 1e-3);        // about the release point
   CHECK(std::abs(z_end - zp.distance) < 1e-3);  // m: the retract's rise
   WARN("zig-zag at " << ep.transfer.joint_acceleration << " rad/s²: x in [" << 1e3 * x_min << ", "
                      << 1e3 * x_max << "] mm, z " << 1e3 * z_end << " mm, " << r.stats.servo_ramp_shortfalls

@@ -578,7 +578,12 @@ class CellRun {
     const MotionKind kind = traits(st).motion;
     const bool servo = kind == MotionKind::Servo;
     if (have_prev_ && t > t_prev_ + 1e-6) {
-      const double a = ((js.qdot - qdot_prev_) / (t - t_prev_)).cwiseAbs().maxCoeff() / acc;
+      // Each measured q̇ is the mean over its own sample interval (the simulated robot's
+      // backward difference), so two of them lie half an interval each from the sample
+      // between them: their difference over the later interval alone would over-read
+      // after a short one by (dt_prev + dt) / (2 dt).
+      const double dt_mid = dt_prev_ > 0 ? 0.5 * (dt_prev_ + (t - t_prev_)) : t - t_prev_;
+      const double a = ((js.qdot - qdot_prev_) / dt_mid).cwiseAbs().maxCoeff() / acc;
       double& r = servo || prev_servo_ ? result_.servo_joint_accel_ratio : result_.sampled_joint_accel_ratio;
       if (a > r && !(servo || prev_servo_)) {
         char buf[96];
@@ -587,12 +592,16 @@ class CellRun {
       }
       r = std::max(r, a);
     }
-    if (!servo) {
+    // The same samples as the acceleration: an event a fraction of a microsecond after the
+    // last sample (the simulation steps to every event) is no control period of any
+    // controller, and its q̇ is a setpoint segment's slope over that sliver.
+    if (!servo && (!have_prev_ || t > t_prev_ + 1e-6)) {
       for (int i = 0; i < 6; ++i)
         result_.sampled_joint_speed_ratio =
             std::max(result_.sampled_joint_speed_ratio, std::abs(js.qdot(i)) / vmax(i));
     }
     if (!have_prev_ || t > t_prev_ + 1e-6) {
+      dt_prev_ = have_prev_ ? t - t_prev_ : 0.0;
       qdot_prev_ = js.qdot;
       t_prev_ = t;
       prev_servo_ = servo;
@@ -732,7 +741,7 @@ class CellRun {
   std::string pending_;  // the judge's first finding during the running command
   bool cur_open_ = false, closed_at_lift_ = false, have_prev_ = false, prev_servo_ = false;
   int no_stack_ = 0;
-  double t_prev_ = 0;
+  double t_prev_ = 0, dt_prev_ = 0;  // s, the last sample and the interval its q̇ averages
   JointVector qdot_prev_ = JointVector::Zero();
 };
 

@@ -31,6 +31,7 @@
 #include <stackpick/pick/synchronised_approach.hpp>
 
 #include "cell_config.hpp"
+#include "cell_setup.hpp"
 #include "frame_perception.hpp"
 #include "physics_judge.hpp"
 #include "sim_camera.hpp"
@@ -39,15 +40,6 @@ namespace cellsim {
 
 using namespace stackpick;
 using JointVector = Eigen::Matrix<double, 6, 1>;
-
-/// The two ways moves are timed.
-enum class Timing {
-  Thesis,  ///< the cycle's move durations (distance / 0.25 m/s), joint limits enforced
-  Fast,    ///< free-space moves as fast as the UR10's joint velocity and acceleration limits allow
-};
-inline const char* to_string(Timing t) {
-  return t == Timing::Thesis ? "thesis timing" : "joint-limit timing";
-}
 
 /// One pick attempt (a cycle of Algorithm 1, or a failed one that is re-run).
 struct Attempt {
@@ -129,7 +121,7 @@ class CellRun {
         timing_(timing),
         rng_(seed),
         seed_(seed),
-        ik_(ur10_with_tool(gripper_geometry(cfg), cfg.base_joint_range)),
+        ik_(ur10_with_tool(cfg)),
         params_(cycle_params(cfg, timing)),
         exec_(ik_, executor_params(cfg, timing)),
         camera_(scene_, cfg.fps, 0.0, seed),
@@ -139,10 +131,7 @@ class CellRun {
     scene_.belt.speed = speed;
     result_.speed = speed;
     result_.timing = timing;
-    const JointVector nominal = (JointVector() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
-    const auto q0 = elbow_up(params_.start_pose, nominal);
-    STACKPICK_CHECK(q0.has_value(), "start_pose", "not reachable by the UR10 with this tool");
-    robot_.emplace(*q0);
+    robot_.emplace(start_joints(ik_, params_));
     gripper_.open_time = cfg.gripper_open_time;
     result_.descent = cfg.descent;
     judge_.set_world(scene_, camera_.renderer().camera_file().world_T_camera, 0.0, -1, 0.0);
@@ -329,11 +318,7 @@ class CellRun {
         drift_state_ = CycleState::Idle;
       }
       const bool new_command = out.command.id != started;
-      if (cfg_.descent == DescentMode::BeltSynchronised) synchronise_descent(out, cycle.intercept_plan());
-      place_behind_jaw(out, judge_.gripper().jaw_thickness);
-      // collision-aware planning: the executor repairs (or refuses) a move whose path meets
-      // the cell, with the allowed contacts of the command's phase (physics_judge.hpp)
-      if (new_command && cfg_.collision_aware) exec_.set_obstacle_check(judge_.planning_check(out.state));
+      prepare_command(cfg_, out, cycle.intercept_plan(), judge_, exec_, new_command);
       ex = exec_.step(ExecutorInputd{t, js, gripper_.read()}, out);
       robot_->send(ex.command);
       gripper_.command(ex.gripper);
@@ -381,98 +366,6 @@ class CellRun {
   }
 
  private:
-  // ---------------------------------------------------------------------------
-  // Composition: the arm, the cycle's and the executor's parameters for a timing
-  static UrInverseKinematics<double> ur10_with_tool(const GripperGeometry& g,
-                                                    const std::vector<double>& base) {
-    const SerialChain<6, double> ur = ur10<double>();
-    JointLimits<6, double> limits = ur.limits();
-    limits.lower(0) = base.at(0);
-    limits.upper(0) = base.at(1);
-    SerialChain<6, double> chain(ur.dh(), DhConvention::Standard, limits);
-    const Posed tool = flange_T_tool(g);
-    chain.set_tool(tool);
-    UrInverseKinematics<double> ik(chain);
-    ik.set_tool(tool);
-    return ik;
-  }
-
- public:
-  /// The gripper of the configuration (collision/ur_model.hpp thesis_gripper() by default).
-  static GripperGeometry gripper_geometry(const Config& cfg) {
-    GripperGeometry g = thesis_gripper();
-    g.tool_length = cfg.tool_length;
-    g.jaw_length = cfg.jaw_length;
-    g.flange_x = cfg.flange_offset.at(0);
-    g.flange_y = cfg.flange_offset.at(1);
-    return g;
-  }
-
- private:
-  /// The IK solution of @p goal nearest to @p nominal among those with the elbow up
-  /// (above the line from the shoulder to the wrist, as a UR10 beside a conveyor is run:
-  /// the base sits at the belt's level, and an elbow-down arm reaching 0.7 m out puts
-  /// its elbow into the belt). Later moves stay on its branch.
-  std::optional<JointVector> elbow_up(const Posed& goal, const JointVector& nominal) const {
-    const auto sol = ik_.solve_near(goal, nominal, nominal(5));
-    const UrCollisionModel model(ik_.chain());
-    std::optional<JointVector> best;
-    double best_d = 1e9;
-    for (int k = 0; k < sol.count; ++k) {
-      const JointVector& q = sol.q[static_cast<std::size_t>(k)];
-      std::array<Posed, 7> F;
-      model.dh_frames(q, F);
-      const Eigen::Vector3d e = F[2].translation() - F[1].translation();
-      const Eigen::Vector3d u = F[3].translation() - F[1].translation();
-      const Eigen::Vector3d e_perp = e - e.dot(u) / u.squaredNorm() * u;
-      const double d = (q - nominal).norm();
-      if (e_perp.z() > 0 && d < best_d) {
-        best = q;
-        best_d = d;
-      }
-    }
-    return best ? best : ik_.nearest(goal, nominal);
-  }
-
-  static CycleParamsd cycle_params(const Config& cfg, Timing timing) {
-    CycleParamsd p;
-    p.box.fit_tolerance = cfg.box_fit_tolerance;
-    p.box.origin = Eigen::Vector3d(cfg.box_origin.at(0), cfg.box_origin.at(1), cfg.box_origin.at(2));
-    if (timing != Timing::Fast) return p;
-    p.intercept.lead_time = cfg.fast_lead_time;
-    p.intercept.hover_speed = cfg.fast_hover_speed;
-    p.intercept.min_move_time = cfg.fast_hover_min_time;
-    p.intercept.down_time = cfg.fast_down_time;
-    p.place_speed = cfg.fast_place_speed;
-    // the zig-zag only while the jaw overlaps the placed stack (zigzag_clear_distance)
-    p.zigzag.distance = zigzag_clear_distance(p.place.grasp_depth, cfg.fast_zigzag_margin);
-    if (cfg.fast_start_position.size() == 3)
-      p.start_pose.translation() =
-          Eigen::Vector3d(cfg.fast_start_position[0], cfg.fast_start_position[1], cfg.fast_start_position[2]);
-    if (cfg.fast_blend) {
-      p.lift_blend_radius = cfg.fast_blend_lift_radius;
-      p.box_blend_radius = cfg.fast_blend_box_radius;
-      p.hover_blend_radius = cfg.fast_blend_hover_radius;
-    }
-    return p;
-  }
-
-  static ExecutorParamsd executor_params(const Config& cfg, Timing timing) {
-    ExecutorParamsd e;
-    e.control_period = 1.0 / cfg.servo_rate;
-    e.event_aligned = true;  // the simulation steps to the executor's next sample or event
-    e.transfer.joint_acceleration =
-        timing == Timing::Fast ? cfg.fast_joint_acceleration : cfg.joint_acceleration;
-    e.transfer.via_radius = cfg.via_radius;
-    if (timing == Timing::Fast) {
-      e.timing = TransferTiming::JointLimits;
-      e.joint_space_transfers = cfg.fast_joint_space;
-      // the descent must still arrive at t1 exactly: a faster Cartesian ramp than the thesis-timed 0.5 m/s²
-      e.transfer.cartesian.linear_acceleration = cfg.fast_linear_acceleration;
-    }
-    return e;
-  }
-
   // ---------------------------------------------------------------------------
   // World
   void spawn_line(double t) {
@@ -598,41 +491,6 @@ class CellRun {
       prev_servo_ = servo;
       have_prev_ = true;
     }
-  }
-
-  /// The belt-synchronised descent (pick/synchronised_approach.hpp) from the cycle's
-  /// fixed-point one: the hover point moves v̂·t_down upstream, so the line hover →
-  /// touchdown, timed to end at t1, travels along the belt with the notch.
-  static void synchronise_descent(CycleOutputd& out, const InterceptPland& plan) {
-    if (out.chain.count < 2 || out.chain.moves[0].state != CycleState::MovingToHover ||
-        out.chain.moves[1].state != CycleState::Descending || plan.status != InterceptStatus::Ok)
-      return;
-    const Eigen::Vector3d shift = plan.belt_speed * plan.down_move.duration * plan.world_R_A.col(1);
-    out.chain.moves[0].goal.translation() -= shift;
-    if (out.command.type != CommandType::MoveLinear || out.command.chain_id != out.chain.id) return;
-    if (out.state == CycleState::MovingToHover) out.command.move.end.translation() -= shift;
-    if (out.state == CycleState::Descending) out.command.move.start.translation() -= shift;
-  }
-
-  /// The fixed jaw's plate goes between the low wall (or the last placed stack) and the new
-  /// stack: the cycle's place poses put the gripping face at Figure 5.3's a = filled
-  /// length, i.e. the plate behind it inside the wall; the cell moves the pre-place and
-  /// place poses (and the way back out to the pre-place pose) by the plate's thickness
-  /// along tool y (−B_x), so the plate's back is at a. Released, the stack leans back
-  /// against it as the jaw is drawn out (the box is inclined).
-  static void place_behind_jaw(CycleOutputd& out, double jaw_thickness) {
-    auto in_box = [](CycleState s) {
-      return s == CycleState::MovingToPrePlace || s == CycleState::MovingToPlace ||
-             s == CycleState::LeavingBox;
-    };
-    for (int k = 0; k < out.chain.count; ++k) {
-      auto& m = out.chain.moves[static_cast<std::size_t>(k)];
-      if (in_box(m.state)) m.goal.translation() += jaw_thickness * m.goal.linear().col(1);
-    }
-    if (out.command.type != CommandType::MoveLinear || !in_box(out.state)) return;
-    out.command.move.end.translation() += jaw_thickness * out.command.move.end.linear().col(1);
-    if (out.state == CycleState::MovingToPlace)
-      out.command.move.start.translation() += jaw_thickness * out.command.move.start.linear().col(1);
   }
 
   // ---------------------------------------------------------------------------

@@ -41,6 +41,7 @@
 #include <stackpick/pick/synchronised_approach.hpp>
 
 #include "../cell_sim/cell_config.hpp"
+#include "../cell_sim/cell_setup.hpp"
 #include "../cell_sim/physics_judge.hpp"
 
 namespace linesim {
@@ -108,17 +109,14 @@ class CellArm : public LineArm {
         speed_(speed),
         index_(index),
         rng_(seed),
-        ik_(ur10_with_tool(p.cfg.tool_length)),
+        ik_(cellsim::ur10_with_tool(p.cfg)),
         params_(cycle_params(p)),
-        judge_(ik_.chain(), p.cfg.tool_length) {
+        judge_(ik_.chain(), cellsim::gripper_geometry(p.cfg), params_.box) {
     validate(p_.timing);
-    const JointVector nominal = (JointVector() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
-    const auto q0 = elbow_up(params_.start_pose, nominal);
-    STACKPICK_CHECK(q0.has_value(), "start_pose", "not reachable by the UR10 with this tool");
-    robot_.emplace(*q0);
-    q_home_ = *q0;
-    exec_.emplace(ik_, executor_params(p.cfg));
-    ex_.robot.tool = ik_.chain().forward(*q0);
+    q_home_ = cellsim::start_joints(ik_, params_);
+    robot_.emplace(q_home_);
+    exec_.emplace(ik_, cellsim::executor_params(p.cfg, cellsim::Timing::Fast));
+    ex_.robot.tool = ik_.chain().forward(q_home_);
     gripper_.open_time = p.cfg.gripper_open_time;
     scene_.belt.speed = speed_;
     scene_.line.stacks = p.cfg.line_stacks;
@@ -243,7 +241,7 @@ class CellArm : public LineArm {
     }
     note(judge_.flush(), CycleState::WaitingForStack, t_);
     ++rehomes_;
-    exec_.emplace(ik_, executor_params(p_.cfg));
+    exec_.emplace(ik_, cellsim::executor_params(p_.cfg, cellsim::Timing::Fast));
     ex_ = ExecutorOutputd{};
     ex_.robot.tool = ik_.chain().forward(robot_->read().q);
     ex_.robot.completed_command = started_;
@@ -251,75 +249,14 @@ class CellArm : public LineArm {
   }
 
   // ---------------------------------------------------------------------------
-  // Composition: the cell's joint-limit table (as CellRun::cycle_params / executor_params
-  // compose it from the Config for Timing::Fast)
-  static UrInverseKinematics<double> ur10_with_tool(double tool_length) {
-    SerialChain<6, double> chain = ur10<double>();
-    Posed flange_T_tool = Posed::Identity();
-    flange_T_tool.translation() = Eigen::Vector3d(0, 0, tool_length);
-    chain.set_tool(flange_T_tool);
-    UrInverseKinematics<double> ik(chain);
-    ik.set_tool(flange_T_tool);
-    return ik;
-  }
-
+  // Composition: the cell's joint-limit table (cell_setup.hpp), with the line's options
   static CycleParamsd cycle_params(const CellArmParams& a) {
-    const cellsim::Config& cfg = a.cfg;
-    CycleParamsd p;
-    p.box.fit_tolerance = cfg.box_fit_tolerance;
-    p.intercept.lead_time = cfg.fast_lead_time;
-    p.intercept.hover_speed = cfg.fast_hover_speed;
-    p.intercept.min_move_time = cfg.fast_hover_min_time;
-    p.intercept.down_time = cfg.fast_down_time;
-    p.place_speed = cfg.fast_place_speed;
-    p.zigzag.distance = zigzag_clear_distance(p.place.grasp_depth, cfg.fast_zigzag_margin);
-    if (cfg.fast_start_position.size() == 3)
-      p.start_pose.translation() =
-          Eigen::Vector3d(cfg.fast_start_position[0], cfg.fast_start_position[1], cfg.fast_start_position[2]);
-    if (cfg.fast_blend) {
-      p.lift_blend_radius = cfg.fast_blend_lift_radius;
-      p.box_blend_radius = cfg.fast_blend_box_radius;
-      p.hover_blend_radius = cfg.fast_blend_hover_radius;
-    }
+    CycleParamsd p = cellsim::cycle_params(a.cfg, cellsim::Timing::Fast);
     // the line, not the arm, decides what a failed pick costs: never Fault on failures
     p.max_consecutive_failures = 1000000;
     p.probe_end = a.probe_end;
     p.grasp_on_closed = a.grasp_on_closed;
     return p;
-  }
-
-  static ExecutorParamsd executor_params(const cellsim::Config& cfg) {
-    ExecutorParamsd e;
-    e.control_period = 1.0 / cfg.servo_rate;
-    e.event_aligned = true;
-    e.transfer.joint_acceleration = cfg.fast_joint_acceleration;
-    e.transfer.via_radius = cfg.via_radius;
-    e.timing = TransferTiming::JointLimits;
-    e.joint_space_transfers = cfg.fast_joint_space;
-    e.transfer.cartesian.linear_acceleration = cfg.fast_linear_acceleration;
-    return e;
-  }
-
-  /// The elbow-up IK solution of @p goal nearest to @p nominal (the cell's start, CellRun::elbow_up).
-  std::optional<JointVector> elbow_up(const Posed& goal, const JointVector& nominal) const {
-    const auto sol = ik_.solve_near(goal, nominal, nominal(5));
-    const UrCollisionModel model(ik_.chain());
-    std::optional<JointVector> best;
-    double best_d = 1e9;
-    for (int k = 0; k < sol.count; ++k) {
-      const JointVector& q = sol.q[static_cast<std::size_t>(k)];
-      std::array<Posed, 7> F;
-      model.dh_frames(q, F);
-      const Eigen::Vector3d e = F[2].translation() - F[1].translation();
-      const Eigen::Vector3d u = F[3].translation() - F[1].translation();
-      const Eigen::Vector3d e_perp = e - e.dot(u) / u.squaredNorm() * u;
-      const double d = (q - nominal).norm();
-      if (e_perp.z() > 0 && d < best_d) {
-        best = q;
-        best_d = d;
-      }
-    }
-    return best ? best : ik_.nearest(goal, nominal);
   }
 
   /// The ceiling camera of the reference cell (docs/cell-model.md: optical centre at
@@ -487,7 +424,7 @@ class CellArm : public LineArm {
       std::uniform_real_distribution<double> u(p_.cfg.gripper_close_min, p_.cfg.gripper_close_max);
       gripper_.close_time = u(rng_);
     }
-    if (p_.cfg.descent == DescentMode::BeltSynchronised) synchronise_descent(out, cycle_->intercept_plan());
+    cellsim::prepare_command(p_.cfg, out, cycle_->intercept_plan(), judge_, *exec_, new_command);
     const std::uint32_t prev_completed = ex_.robot.completed_command, prev_failed = ex_.robot.failed_command;
     ex_ = exec_->step(ExecutorInputd{t_, js, gripper_.read()}, out);
     robot_->send(ex_.command);
@@ -536,19 +473,6 @@ class CellArm : public LineArm {
     if (st == CycleState::Lifting && !closed_at_lift_)
       return "stack pickup: the gripper had not reached full force when the lift began";
     return {};
-  }
-
-  /// The belt-synchronised descent (CellRun::synchronise_descent): the hover point v̂·t_down
-  /// upstream, so the line to the touchdown travels with the notch.
-  static void synchronise_descent(CycleOutputd& out, const InterceptPland& plan) {
-    if (out.chain.count < 2 || out.chain.moves[0].state != CycleState::MovingToHover ||
-        out.chain.moves[1].state != CycleState::Descending || plan.status != InterceptStatus::Ok)
-      return;
-    const Eigen::Vector3d shift = plan.belt_speed * plan.down_move.duration * plan.world_R_A.col(1);
-    out.chain.moves[0].goal.translation() -= shift;
-    if (out.command.type != CommandType::MoveLinear || out.command.chain_id != out.chain.id) return;
-    if (out.state == CycleState::MovingToHover) out.command.move.end.translation() -= shift;
-    if (out.state == CycleState::Descending) out.command.move.start.translation() -= shift;
   }
 
   void note(const std::string& finding, CycleState st, double t) {

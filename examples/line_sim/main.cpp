@@ -48,7 +48,6 @@ struct Options {
   double spacing = 0;  // 0: the spacing rule
   std::string reach = "ik";
   std::string move_times = "ik";
-  double tool_length = 0.25;
   std::string fidelity = "full";           // full | timed | both
   std::string physics_verdict = "config";  // on | off | config (the cell Config's)
   std::string probe = "fixed";             // fixed | contact
@@ -63,8 +62,14 @@ cellsim::Config cell_config(const Options& o) {
   if (!o.cell_config.empty()) cellsim::load_config(o.cell_config, c);
   if (o.physics_verdict == "on") c.physics_verdict = true;
   if (o.physics_verdict == "off") c.physics_verdict = false;
-  c.tool_length = o.tool_length;
   return c;
+}
+
+/// m, farthest point of the cell's gripper and a held stack from the flange (the tool
+/// length plus the flange offset, an upper bound).
+double cell_gripper_reach(const Options& o) {
+  const cellsim::Config c = cell_config(o);
+  return gripper_reach(c.tool_length + std::hypot(c.flange_offset.at(0), c.flange_offset.at(1)));
 }
 
 CycleTiming make_timing(const Options& o) {
@@ -80,14 +85,12 @@ std::unique_ptr<DispatchPolicy> make_policy(const std::string& name) {
   return std::make_unique<LookaheadDispatch>();
 }
 
-/// The UR10 with the cell's tool, and reachability of a tool point in frame-A orientation.
+/// The UR10 with the cell's gripper and base joint range (cell_setup.hpp), and
+/// reachability of a tool point in frame-A orientation.
 struct Ur10Reach {
   UrInverseKinematicsd ik;
   Matrix3<double> R_A;
-  explicit Ur10Reach(double tool_length) : ik(ur10<double>()) {
-    Posed flange_T_tool = Posed::Identity();
-    flange_T_tool.translation() = Vector3<double>(0, 0, tool_length);
-    ik.set_tool(flange_T_tool);
+  explicit Ur10Reach(const cellsim::Config& cfg) : ik(cellsim::ur10_with_tool(cfg)) {
     R_A = *frame_a_rotation(Vector3<double>(0, 1, 0));
   }
   bool operator()(const Vector3<double>& tcp) const {
@@ -120,13 +123,14 @@ MovejTime movej(const UrInverseKinematicsd& ik, const Eigen::Matrix<double, 6, 1
 }
 
 /// How the two long movejs of the cycle change with the touchdown position u (m along the
-/// belt from the base): P_start (0.40, −0.40, 0.35) m → hover(u), and the top of the lift
+/// belt from the base): the cell's P_start → hover(u), and the top of the lift
 /// (u + follow travel) → the box's first pre-place pose, against the cell simulation's
 /// touchdowns near u = −0.39 m (notch 0 at −0.405 m when planned, 0.9 s before touchdown).
 /// Returns the samples every 50 mm over the span; the unblended movej times (not the
 /// cell's blended ones), used as differences only.
-std::vector<MoveTimeSample> ik_move_extra(double tool_length, const ReachSpan& span, double follow) {
-  const Ur10Reach ur(tool_length);
+std::vector<MoveTimeSample> ik_move_extra(const cellsim::Config& cfg, const ReachSpan& span, double follow) {
+  const Ur10Reach ur(cfg);
+  const CycleParamsd cp = cellsim::cycle_params(cfg, cellsim::Timing::Fast);
   const auto pts = pick_points(PickGeometry{});
   auto pose = [&](const Vector3<double>& p, const Matrix3<double>& R) {
     Posed T = Posed::Identity();
@@ -134,11 +138,8 @@ std::vector<MoveTimeSample> ik_move_extra(double tool_length, const ReachSpan& s
     T.translation() = p;
     return T;
   };
-  Eigen::Matrix<double, 6, 1> seed;
-  seed << -0.49, -3.15, 1.50, 0.08, -1.57, -2.06;  // P_start joints of the cell (docs/cell-sim.md)
-  const auto q_start = ur.ik.nearest(pose(Vector3<double>(0.40, -0.40, 0.35), ur.R_A), seed);
-  STACKPICK_CHECK(q_start.has_value(), "move_times", "P_start not reachable");
-  const Posed pre = place_poses(InclinedBoxd{}, 0.0).pre_place;
+  const std::optional<Eigen::Matrix<double, 6, 1>> q_start = cellsim::start_joints(ur.ik, cp);
+  const Posed pre = place_poses(cp.box, 0.0).pre_place;
   auto times = [&](double u) -> std::optional<std::pair<double, double>> {
     const MovejTime a = movej(ur.ik, *q_start, pose(pts[0].tcp + Vector3<double>(0, u, 0), ur.R_A));
     if (!a.ok) return std::nullopt;
@@ -172,7 +173,7 @@ struct Layout {
 Layout make_layout(const Options& o, const CycleTiming& timing, double speed, int arms) {
   Layout L;
   const auto chain = ur10<double>();
-  L.sweep_radius = arm_sweep_radius(chain.dh(), 0.08, gripper_reach(o.tool_length));
+  L.sweep_radius = arm_sweep_radius(chain.dh(), 0.08, cell_gripper_reach(o));
   L.spacing = o.spacing > 0 ? o.spacing : std::ceil(2 * L.sweep_radius * 10) / 10;
   PickGeometry g;
   const auto pts = pick_points(g);
@@ -181,7 +182,7 @@ Layout make_layout(const Options& o, const CycleTiming& timing, double speed, in
   if (o.reach == "shell") {
     span = reach_span(pts, follow, ShellReachable{g.intercept.reach});
   } else {
-    const Ur10Reach ur(o.tool_length);
+    const Ur10Reach ur(cell_config(o));
     span = reach_span(pts, follow, ur);
   }
   STACKPICK_CHECK(span.has_value(), "reach", "no touchdown position along the belt reaches every pick pose");
@@ -197,11 +198,10 @@ Layout make_layout(const Options& o, const CycleTiming& timing, double speed, in
   L.detection_position = L.areas.front().plan_start(speed) - 0.5;
   // Each arm's own box (the cell's InclinedBox in the arm's frame) in reach: pre-place
   // and place poses for every filled length of a box of 5 stacks.
-  const Ur10Reach ur(o.tool_length);
-  BoxFilld fill;
+  const Ur10Reach ur(cell_config(o));
+  const InclinedBoxd box = cellsim::cycle_params(cell_config(o), cellsim::Timing::Fast).box;
   for (int k = 0; k <= timing.stacks_per_box - 1; ++k) {
-    const PlacePosesd p =
-        place_poses(fill.box(), std::min(fill.box().length, k * 0.155 * fill.box().packing_ratio));
+    const PlacePosesd p = place_poses(box, std::min(box.length, k * 0.155 * box.packing_ratio));
     L.boxes_reachable = L.boxes_reachable && ur.reachable(p.pre_place) && ur.reachable(p.place);
     L.box_poses_checked += 2;
   }
@@ -229,7 +229,7 @@ struct RunResult {
 CycleTiming base_timing(const Options& o, const Layout& layout, double speed) {
   CycleTiming timing = make_timing(o);
   if (o.move_times == "ik")
-    timing.move_extra = ik_move_extra(o.tool_length, layout.span, speed * timing.follow_time_max());
+    timing.move_extra = ik_move_extra(cell_config(o), layout.span, speed * timing.follow_time_max());
   return timing;
 }
 
@@ -845,7 +845,7 @@ int main(int argc, char** argv) {
     const CycleTiming timing = make_timing(o);
     validate(timing);
     if (o.spacing > 0) {
-      const double rule = 2 * arm_sweep_radius(ur10<double>().dh(), 0.08, gripper_reach(o.tool_length));
+      const double rule = 2 * arm_sweep_radius(ur10<double>().dh(), 0.08, cell_gripper_reach(o));
       if (o.spacing < rule)
         std::fprintf(stderr,
                      "stackpick-line-sim: warning: --spacing %.2f m is below the spacing rule %.3f m: the "

@@ -819,7 +819,7 @@ int main(int argc, char** argv) {
   app.add_flag(
       "--calibrated", o.calibrated,
       "timed fidelity: phase durations from a full-fidelity calibration sweep (one arm over its work "
-      "area) instead of the cell simulation's table");
+      "area) instead of the cell simulation's table (with --size: a sweep at each speed)");
   app.add_option("--out", out, "output folder (created)")->capture_default_str();
   app.add_flag("--size", size,
                "sizing table: fewest arms packing 100 % for one hour at each thesis speed, and the "
@@ -938,13 +938,18 @@ int main(int argc, char** argv) {
       Options so = o;
       so.duration = 3600;
       so.gaps = 0;
-      const double cycle = timing.cycle_time();
+      // --calibrated: each speed's timed arms from a full-fidelity calibration sweep at
+      // that speed (the highest-speed search uses the one at --speed)
+      std::optional<Calibration> cal;
+      if (o.calibrated) cal = calibrate(so, o.speed);
+      const double cycle = cal ? cal->timing.cycle_time() : timing.cycle_time();
       json sizing = json::array();
       md << "## Sizing (continuous line, one simulated hour, policy " << so.policy << ", grasp "
-         << to_string(timing.grasp_timing) << ", cycle " << cycle << " s)\n\n"
-         << "| belt (m/s) | stack period (s) | bound ceil(cycle / period) | arms needed | packed with one "
-            "arm fewer (%) |\n"
-         << "|---|---|---|---|---|\n";
+         << to_string(timing.grasp_timing) << ", cycle " << cycle << " s"
+         << (cal ? ", calibrated from full fidelity at each speed" : "") << ")\n\n"
+         << "| belt (m/s) | stack period (s) | cycle (s) | bound ceil(cycle / period) | arms needed | packed "
+            "with one arm fewer (%) |\n"
+         << "|---|---|---|---|---|---|\n";
       const int runs_expected = 5 * 4 + 5 * 14;
       int runs = 0;
       auto tick = [&](const char* what) {
@@ -955,11 +960,14 @@ int main(int argc, char** argv) {
       };
       auto none = [](int, int) {};
       for (double v : kSpeeds) {
-        const int bound = arms_bound(cycle, stack_period(0.155, v));
+        std::optional<Calibration> cal_v;
+        if (o.calibrated) cal_v = calibrate(so, v);
+        const double cycle_v = cal_v ? cal_v->timing.cycle_time() : cycle;
+        const int bound = arms_bound(cycle_v, stack_period(0.155, v));
         int needed = -1;
         double fewer = 100.0;
         for (int n = 1; n <= bound + 4; ++n) {
-          const RunResult r = run_line(so, v, n, none);
+          const RunResult r = run_line(so, v, n, none, false, cal_v ? &cal_v->timing : nullptr);
           tick("arms needed");
           if (r.counts.missed() == 0 && r.counts.packed == r.counts.supplied) {
             needed = n;
@@ -968,12 +976,12 @@ int main(int argc, char** argv) {
           fewer = 100.0 * r.counts.packed / r.counts.supplied;
         }
         char b[256];
-        std::snprintf(b, sizeof b, "| %.3f | %.2f | %d | %d | %.1f |\n", v, stack_period(0.155, v), bound,
-                      needed, fewer);
+        std::snprintf(b, sizeof b, "| %.3f | %.2f | %.2f | %d | %d | %.1f |\n", v, stack_period(0.155, v),
+                      cycle_v, bound, needed, fewer);
         md << b;
         std::printf("speed %.3f m/s: period %.2f s, bound %d, arms needed %d\n", v, stack_period(0.155, v),
                     bound, needed);
-        sizing.push_back({{"speed", v}, {"arms_needed", needed}, {"bound", bound}});
+        sizing.push_back({{"speed", v}, {"cycle_time", cycle_v}, {"arms_needed", needed}, {"bound", bound}});
       }
       md << "\n| arms | highest speed packing 100 % for an hour (m/s) | bound arms · 0.155 / cycle (m/s) "
             "|\n|---|---|---|\n";
@@ -982,7 +990,7 @@ int main(int argc, char** argv) {
         double lo = 0.003, hi = 0.05;
         for (int it = 0; it < 14; ++it) {
           const double mid = 0.5 * (lo + hi);
-          const RunResult r = run_line(so, mid, n, none);
+          const RunResult r = run_line(so, mid, n, none, false, cal ? &cal->timing : nullptr);
           tick("highest speed");
           (r.counts.missed() == 0 ? lo : hi) = mid;
         }

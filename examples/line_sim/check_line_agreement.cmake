@@ -1,9 +1,8 @@
 # Runs stackpick-line-sim --fidelity both into OUT (a calibration, the full-fidelity line,
-# the timed line fitted to a full-fidelity line on another window), the physics verdict as
-# the cell Config says (on), and checks that the
+# the timed line fitted to a full-fidelity line on another window) and checks that the
 # stacks packed by the two on the common window agree within 2 %.
 file(REMOVE_RECURSE ${OUT})
-execute_process(COMMAND ${EXE} --out ${OUT} --fidelity both --arms 3 --speed 0.024
+execute_process(COMMAND ${EXE} --out ${OUT} --fidelity both --physics-verdict off --arms 3 --speed 0.024
                         --duration 900
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

@@ -188,10 +188,13 @@ Layout make_layout(const Options& o, const CycleTiming& timing, double speed, in
   STACKPICK_CHECK(span.has_value(), "reach", "no touchdown position along the belt reaches every pick pose");
   L.span = *span;
   // The cell's belt-synchronised descent starts v·t_down upstream of the hover point of
-  // pick_points() (CellRun::synchronise_descent): the earliest touchdown moves that far
-  // downstream; and touchdowns within 20 mm of the IK limit fail the probe in the full-
-  // fidelity cell (deformation 0.1–1.4 mm short, measured): 25 mm more.
-  L.span.upstream += speed * cellsim::Config{}.fast_down_time + 0.025;
+  // pick_points() (cell_setup.hpp synchronise_descent): the earliest touchdown moves that
+  // far downstream; and touchdowns near the IK limits fail in the full-fidelity cell
+  // (measured with the thesis gripper: the descent grazes notch_0 within 60 mm of the
+  // upstream limit, and hover moves stay late after re-planning within 80 mm of the
+  // downstream one): 60 mm more upstream, 80 mm less downstream.
+  L.span.upstream += speed * cellsim::Config{}.fast_down_time + 0.060;
+  L.span.downstream -= 0.080;
   for (int k = 0; k < arms; ++k)
     L.areas.push_back(make_work_area(k * L.spacing, L.span, speed, timing.lead_time));
   // The camera sees the stacks 0.5 m before the first arm can plan for them (ours).

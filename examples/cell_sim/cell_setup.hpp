@@ -94,7 +94,8 @@ inline stackpick::ExecutorParamsd executor_params(const Config& cfg, Timing timi
   ExecutorParamsd e;
   e.control_period = 1.0 / cfg.servo_rate;
   e.event_aligned = true;  // the simulation steps to the executor's next sample or event
-  e.transfer.joint_acceleration = timing == Timing::Fast ? cfg.fast_joint_acceleration : cfg.joint_acceleration;
+  e.transfer.joint_acceleration =
+      timing == Timing::Fast ? cfg.fast_joint_acceleration : cfg.joint_acceleration;
   e.transfer.via_radius = cfg.via_radius;
   if (timing == Timing::Fast) {
     e.timing = TransferTiming::JointLimits;
@@ -197,8 +198,9 @@ inline void place_behind_jaw(stackpick::CycleOutputd& out, double jaw_thickness)
  * @param[in,out] exec        the executor about to step on @p out
  * @param[in]     new_command @p out carries a command the executor has not seen
  */
-inline void prepare_command(const Config& cfg, stackpick::CycleOutputd& out, const stackpick::InterceptPland& plan,
-                            const PhysicsJudge& judge, stackpick::MotionExecutord& exec, bool new_command) {
+inline void prepare_command(const Config& cfg, stackpick::CycleOutputd& out,
+                            const stackpick::InterceptPland& plan, const PhysicsJudge& judge,
+                            stackpick::MotionExecutord& exec, bool new_command) {
   if (cfg.descent == stackpick::DescentMode::BeltSynchronised) synchronise_descent(out, plan);
   place_behind_jaw(out, judge.gripper().jaw_thickness);
   if (new_command && cfg.collision_aware) exec.set_obstacle_check(judge.planning_check(out.state));

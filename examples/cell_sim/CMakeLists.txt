@@ -27,14 +27,10 @@ foreach(_case fixed_point slow_gripper empty_window)
 endforeach()
 
 # The joint-limit table's bars (docs/cell-sim.md "Judging by physics"): two stacks at one
-# speed, every stack placed, zero collisions, the joint speed limits held on every sample,
-# grip margin >= 1; the sampled joint acceleration is asserted with
-# STACKPICK_CELL_SIM_ASSERT_ACCEL=ON (off: the lift and servo phases still start with
-# velocity steps).
-option(STACKPICK_CELL_SIM_ASSERT_ACCEL "cell-sim bars: assert the sampled joint acceleration" OFF)
+# speed, every stack placed, zero collisions, the joint speed and acceleration limits held
+# on every sample, grip margin >= 1.
 add_test(NAME "example: stackpick-cell-sim bars: joint-limit table"
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-cell-sim> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bars
-          -DASSERT_ACCEL=${STACKPICK_CELL_SIM_ASSERT_ACCEL}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_cell_sim_bars.cmake)
 set_tests_properties("example: stackpick-cell-sim bars: joint-limit table" PROPERTIES LABELS example TIMEOUT 300)
 

@@ -465,41 +465,41 @@ class CellRun {
   }
 
   /// Joint speed and acceleration against the limits on every sample.
+  // The sampled joint limits. The robot moves linearly between its setpoints, one per
+  // control period, so its acceleration is the change of slope at each setpoint spread
+  // over a period: the second divided difference of q over samples at least one period
+  // apart. The simulation also stops at events between setpoints (perception, gripper);
+  // a difference over such a sample would spread one slope change over less than a
+  // period and over-read it (by 4/3 for a 1 ms event inside a 2 ms period).
   void sample_limits(double t, const JointStated& js, CycleState st) {
     const auto& vmax = ik_.chain().limits().max_velocity;
     const double acc = timing_ == Timing::Fast ? cfg_.fast_joint_acceleration : cfg_.joint_acceleration;
-    const MotionKind kind = traits(st).motion;
-    const bool servo = kind == MotionKind::Servo;
-    if (have_prev_ && t > t_prev_ + 1e-6) {
-      // Each measured q̇ is the mean over its own sample interval (the simulated robot's
-      // backward difference), so two of them lie half an interval each from the sample
-      // between them: their difference over the later interval alone would over-read
-      // after a short one by (dt_prev + dt) / (2 dt).
-      const double dt_mid = dt_prev_ > 0 ? 0.5 * (dt_prev_ + (t - t_prev_)) : t - t_prev_;
-      const double a = ((js.qdot - qdot_prev_) / dt_mid).cwiseAbs().maxCoeff() / acc;
-      double& r = servo || prev_servo_ ? result_.servo_joint_accel_ratio : result_.sampled_joint_accel_ratio;
-      if (a > r && !(servo || prev_servo_)) {
-        char buf[96];
-        std::snprintf(buf, sizeof buf, "t = %.3f s, %s", t, to_string(st));
-        result_.sampled_joint_accel_where = buf;
-      }
-      r = std::max(r, a);
-    }
-    // The same samples as the acceleration: an event a fraction of a microsecond after the
-    // last sample (the simulation steps to every event) is no control period of any
-    // controller, and its q̇ is a setpoint segment's slope over that sliver.
-    if (!servo && (!have_prev_ || t > t_prev_ + 1e-6)) {
+    const bool servo = traits(st).motion == MotionKind::Servo;
+    // the speed over the same samples: an event a fraction of a microsecond after the last
+    // one is no control period, its q̇ a setpoint segment's slope over that sliver
+    if (!servo && (grid_n_ == 0 || t > grid_t_[0] + 1e-6))
       for (int i = 0; i < 6; ++i)
         result_.sampled_joint_speed_ratio =
             std::max(result_.sampled_joint_speed_ratio, std::abs(js.qdot(i)) / vmax(i));
+    const double period = exec_.params().control_period;
+    if (grid_n_ > 0 && t < grid_t_[0] + period * (1 - 1e-6)) return;
+    // shift in: grid_[0] is the newest sample
+    grid_t_[2] = grid_t_[1], grid_q_[2] = grid_q_[1], grid_servo_[2] = grid_servo_[1];
+    grid_t_[1] = grid_t_[0], grid_q_[1] = grid_q_[0], grid_servo_[1] = grid_servo_[0];
+    grid_t_[0] = t, grid_q_[0] = js.q, grid_servo_[0] = servo;
+    grid_n_ = std::min(grid_n_ + 1, 3);
+    if (grid_n_ < 3) return;
+    const double d1 = grid_t_[1] - grid_t_[2], d2 = grid_t_[0] - grid_t_[1];
+    const JointVector slope1 = (grid_q_[1] - grid_q_[2]) / d1, slope2 = (grid_q_[0] - grid_q_[1]) / d2;
+    const double a = (2.0 * (slope2 - slope1) / (d1 + d2)).cwiseAbs().maxCoeff() / acc;
+    const bool in_servo = grid_servo_[0] || grid_servo_[1] || grid_servo_[2];
+    double& r = in_servo ? result_.servo_joint_accel_ratio : result_.sampled_joint_accel_ratio;
+    if (a > r && !in_servo) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "t = %.3f s, %s", grid_t_[1], to_string(st));
+      result_.sampled_joint_accel_where = buf;
     }
-    if (!have_prev_ || t > t_prev_ + 1e-6) {
-      dt_prev_ = have_prev_ ? t - t_prev_ : 0.0;
-      qdot_prev_ = js.qdot;
-      t_prev_ = t;
-      prev_servo_ = servo;
-      have_prev_ = true;
-    }
+    r = std::max(r, a);
   }
 
   // ---------------------------------------------------------------------------
@@ -597,10 +597,13 @@ class CellRun {
   bool track_ = true;
   PhysicsJudge judge_;
   std::string pending_;  // the judge's first finding during the running command
-  bool cur_open_ = false, closed_at_lift_ = false, have_prev_ = false, prev_servo_ = false;
+  bool cur_open_ = false, closed_at_lift_ = false;
   int no_stack_ = 0;
-  double t_prev_ = 0, dt_prev_ = 0;  // s, the last sample and the interval its q̇ averages
-  JointVector qdot_prev_ = JointVector::Zero();
+  // the last three samples at least a control period apart, newest first (sample_limits)
+  std::array<double, 3> grid_t_{};
+  std::array<JointVector, 3> grid_q_{JointVector::Zero(), JointVector::Zero(), JointVector::Zero()};
+  std::array<bool, 3> grid_servo_{};
+  int grid_n_ = 0;
 };
 
 }  // namespace cellsim

@@ -24,7 +24,5 @@ set_tests_properties("example: stackpick-line-sim (10 min, 4 arms)" PROPERTIES L
 add_test(NAME "example: stackpick-line-sim full fidelity and timed agree within 2 %"
   COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:stackpick-line-sim> -DOUT=${CMAKE_CURRENT_BINARY_DIR}/agreement
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_line_agreement.cmake)
-# DISABLED: the two differ by 4.7 % (docs/line.md "Agreement": the fit does not carry the
-# line arm's moves back to its start joints); without DISABLED it prints both counts.
 set_tests_properties("example: stackpick-line-sim full fidelity and timed agree within 2 %" PROPERTIES LABELS example
-                     TIMEOUT 600 DISABLED TRUE)
+                     TIMEOUT 600)

@@ -34,6 +34,7 @@ using nlohmann::json;
 namespace {
 
 const double kSpeeds[] = {0.014, 0.017, 0.019, 0.022, 0.024};  // thesis section 6.3.1
+constexpr int kTimedReplications = 16;  // timed runs averaged for --fidelity both (ours)
 
 struct Options {
   int arms = 4;
@@ -53,6 +54,7 @@ struct Options {
   std::string probe = "fixed";             // fixed | contact
   std::string cell_config;                 // a stackpick-cell-sim --config file
   bool calibrated = false;                 // timed arms from a full-fidelity calibration sweep
+  std::uint64_t draw_stream = 0;           // the timed arms' draws: another stream, the same supply
 };
 
 /// The cell Config of the full-fidelity arms: the cell simulation's defaults, a --cell-config
@@ -246,6 +248,47 @@ linesim::CellArmParams cell_arm_params(const Options& o, const CycleTiming& timi
   return p;
 }
 
+/// The cycle @p c of an arm whose base is at @p base, against the intercept @p plan the line
+/// planned it for (times relative to the planned touchdown; docs/line.md "The timed model").
+ObservedCycle observe(const LineIntercept& plan, const ArmCycle& c, double base) {
+  const double t1 = plan.touchdown_time;
+  ObservedCycle o;
+  o.u = plan.touchdown_position - base;
+  o.free = std::max(0.0, c.free_time - t1);
+  o.placed = std::clamp(c.placed_time - t1, 0.0, o.free);
+  o.place_start = std::clamp(c.place_start - t1, 0.0, o.placed);
+  o.picked = std::clamp(c.picked_time - t1, 0.0, o.place_start);
+  o.delay = std::clamp(c.touchdown_time - t1, 0.0, o.picked);
+  o.packed = c.packed;
+  return o;
+}
+
+/// A full-fidelity arm on the line that records each cycle against the intercept the line
+/// planned (CellArm reports the re-planned one after a late hover move).
+class RecordedCellArm : public LineArm {
+ public:
+  explicit RecordedCellArm(std::unique_ptr<linesim::CellArm> a) : a_(std::move(a)) {}
+  const WorkArea& work_area() const noexcept override { return a_->work_area(); }
+  double free_time() const noexcept override { return a_->free_time(); }
+  double lead_time(double p) const noexcept override { return a_->lead_time(p); }
+  double expected_cycle_time(double p) const noexcept override { return a_->expected_cycle_time(p); }
+  std::optional<LineIntercept> earliest_intercept(const BeltStack& s, double not_before,
+                                                  double free) const override {
+    return a_->earliest_intercept(s, not_before, free);
+  }
+  ArmCycle start_cycle(const BeltStack& s, const LineIntercept& plan) override {
+    const ArmCycle c = a_->start_cycle(s, plan);
+    observed_.push_back(observe(plan, c, a_->work_area().arm_position));
+    return c;
+  }
+  const linesim::CellArm& cell() const noexcept { return *a_; }
+  const std::vector<ObservedCycle>& observed() const noexcept { return observed_; }
+
+ private:
+  std::unique_ptr<linesim::CellArm> a_;
+  std::vector<ObservedCycle> observed_;
+};
+
 /// What the full-fidelity arms of a run did.
 struct FullStats {
   long steps = 0;
@@ -257,8 +300,11 @@ struct FullStats {
   std::vector<std::string> findings;  // the physics judge's first few
   std::vector<std::string> lates;     // the first few re-planned picks
   std::vector<linesim::CellPick> picks_list;
+  std::vector<ObservedCycle> observed;  // every cycle against the intercept the line planned
   int faults = 0, rehomes = 0;
-  void add(const linesim::CellArm& a, int k) {
+  void add(const RecordedCellArm& r, int k) {
+    const linesim::CellArm& a = r.cell();
+    observed.insert(observed.end(), r.observed().begin(), r.observed().end());
     steps += a.steps();
     for (const auto& p : a.picks()) {
       ++picks;
@@ -303,14 +349,14 @@ RunResult run_line(const Options& o, double speed, int arms, Progress&& progress
   r.move_extra = timing.move_extra;
   r.timing = timing;
   std::vector<std::unique_ptr<LineArm>> arm_models;
-  std::vector<const linesim::CellArm*> cells;
+  std::vector<const RecordedCellArm*> cells;
   for (int k = 0; k < arms; ++k) {
     const WorkArea& area = r.layout.areas[static_cast<std::size_t>(k)];
-    const std::uint64_t seed = o.seed * 7919 + static_cast<std::uint64_t>(k);
+    const std::uint64_t seed = o.seed * 7919 + static_cast<std::uint64_t>(k) + o.draw_stream * 104723;
     if (full) {
       linesim::CellArmParams ap = cell_arm_params(o, timing);
       if (given) ap.lead_margin = 0;  // a calibrated lead has it already
-      auto a = std::make_unique<linesim::CellArm>(ap, area, speed, k, seed);
+      auto a = std::make_unique<RecordedCellArm>(std::make_unique<linesim::CellArm>(ap, area, speed, k, seed));
       cells.push_back(a.get());
       arm_models.push_back(std::move(a));
     } else {
@@ -377,10 +423,25 @@ struct Calibration {
   double wall_s = 0;
 };
 
+/// @p t with the observed cycles @p obs as its statistical model (CycleTiming::observed),
+/// and its transfer extra set so that the expected cycle a phase-timed planner reads
+/// (cycle_time() + approach + transfer, the full-fidelity arm's) is the model's: the lead
+/// plus the mean of the observations nearest in u.
+CycleTiming with_observed(CycleTiming t, std::vector<ObservedCycle> obs) {
+  t.observed = std::move(obs);
+  t.observed_neighbours = std::clamp(static_cast<int>(t.observed.size()) / 8, 4, 16);
+  validate(t);
+  const TimedArm model(WorkArea{}, t);
+  for (MoveTimeSample& m : t.move_extra)
+    m.transfer_extra = model.expected_cycle_time(m.u) - (t.cycle_time() + m.approach_extra);
+  validate(t);
+  return t;
+}
+
 /// The timed model from full-fidelity picks @p picks (touchdown u relative to their arm's
-/// base): the phases' mean durations, and by u the lead that reached the touchdown in time
-/// and what the whole cycle took beyond the phase means (the transfer extra). @p lead0:
-/// the constant part of the lead (s).
+/// base): the phases' mean durations, by u the lead that reached the touchdown in time, and
+/// the picks themselves, each timed from the touchdown it reached, as its observed cycles
+/// (with_observed()). @p lead0: the constant part of the lead (s).
 CycleTiming fit_timing(const Options& o, const CycleTiming& base, const std::vector<linesim::CellPick>& picks,
                        int& failed, double lead0) {
   CycleTiming t = base;
@@ -412,14 +473,24 @@ CycleTiming fit_timing(const Options& o, const CycleTiming& base, const std::vec
   t.out_of_box = at(CycleState::LeavingBox);
   t.to_start = at(CycleState::MovingToStart);
   // Per pick (by touchdown position u): the lead that reached the touchdown in time
-  // (re-planned with more lead where the hover move was late), and what the whole cycle
-  // took beyond the phase means and that lead (the transfer extra).
+  // (re-planned with more lead where the hover move was late).
   struct Sample {
-    double u, lead, cycle;
+    double u, lead;
   };
   std::vector<Sample> smp;
-  for (const auto& p : picks)
-    if (p.success) smp.push_back({p.u, p.touchdown_time - p.plan_time, p.free_time - p.plan_time});
+  std::vector<ObservedCycle> obs;
+  for (const auto& p : picks) {
+    if (p.success) smp.push_back({p.u, p.touchdown_time - p.plan_time});
+    // timed from the touchdown it reached: the fitted lead reaches it in time
+    ArmCycle c;
+    c.touchdown_time = p.touchdown_time;
+    c.picked_time = p.success ? p.picked_time : p.free_time;
+    c.place_start = p.success ? p.place_start : p.free_time;
+    c.placed_time = p.success ? p.placed_time : p.free_time;
+    c.free_time = p.free_time;
+    c.packed = p.success;
+    obs.push_back(observe(LineIntercept{p.plan_time, p.touchdown_time, p.u}, c, 0.0));
+  }
   std::sort(smp.begin(), smp.end(), [](const Sample& a, const Sample& b) { return a.u < b.u; });
   std::vector<MoveTimeSample> extra;
   for (std::size_t j = 0; j < smp.size(); ++j) {
@@ -429,13 +500,10 @@ CycleTiming fit_timing(const Options& o, const CycleTiming& base, const std::vec
     double lead = smp[j].lead;
     if (j > 0) lead = std::max(lead, smp[j - 1].lead);
     if (j + 1 < smp.size()) lead = std::max(lead, smp[j + 1].lead);
-    const double approach = lead - t.lead_time;
-    const double residual = smp[j].cycle - (t.cycle_time() + smp[j].lead - t.lead_time);
-    extra.push_back({smp[j].u, approach, residual});
+    extra.push_back({smp[j].u, lead - t.lead_time, 0.0});
   }
   t.move_extra = extra;
-  validate(t);
-  return t;
+  return with_observed(t, obs);
 }
 
 Calibration calibrate(const Options& o, double speed) {
@@ -473,6 +541,13 @@ Calibration calibrate(const Options& o, double speed) {
   c.timing = fit_timing(o, base, c.picks, c.failed, base.lead_time + ap.lead_margin);
   c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return c;
+}
+
+/// The observed cycles as [u (m), delay, picked, place start, placed, free (s), packed].
+json observed_json(const std::vector<ObservedCycle>& obs) {
+  json a = json::array();
+  for (const auto& x : obs) a.push_back({x.u, x.delay, x.picked, x.place_start, x.placed, x.free, x.packed});
+  return a;
 }
 
 json calibration_json(const Calibration& c) {
@@ -880,27 +955,33 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "[calibration] a full-fidelity line on another window ...\n");
         Options oc = o;
         oc.seed = o.seed + 1000;
-        oc.physics_verdict = "off";
+        // the same verdict as the line it models: its failed picks are part of the model
         FullStats st;
         run_line(
             oc, o.speed, o.arms, [](int, int) {}, true, &cal->timing, &st);
-        int failed = 0;
-        line_timing = fit_timing(o, cal->timing, st.picks_list, failed, cal->timing.lead_time);
+        const int failed = st.failed;
+        line_timing = with_observed(cal->timing, st.observed);
         char b[256];
         std::snprintf(
             b, sizeof b,
-            "Timed model fitted to %d full-fidelity picks of a line on another window (seed %llu): cycle "
-            "%.2f s at the mean phases.\n\n",
-            st.picks - failed, static_cast<unsigned long long>(oc.seed), line_timing->cycle_time());
+            "Timed model fitted to the %d cycles of a full-fidelity line on another window (seed %llu; %d "
+            "picks failed), drawn from the %d nearest in touchdown position.\n\n",
+            st.picks, static_cast<unsigned long long>(oc.seed), failed, line_timing->observed_neighbours);
         md << b;
         report["calibration"]["line_fit"] = {
-            {"seed", oc.seed}, {"picks", st.picks - failed}, {"cycle_time", line_timing->cycle_time()}};
+            {"seed", oc.seed},
+            {"cycles", st.picks},
+            {"failed", failed},
+            {"neighbours", line_timing->observed_neighbours},
+            {"observed", observed_json(line_timing->observed)}};
       }
       json runs = json::array();
       std::optional<RunResult> full_r, timed_r;
+      double timed_mean = 0;
       if (o.fidelity != "timed") {
         FullStats st;
-        full_r = run_line(o, o.speed, o.arms, progress, true, &cal->timing, &st);
+        // planned with the timed model's expected cycles, so both lines dispatch alike
+        full_r = run_line(o, o.speed, o.arms, progress, true, line_timing ? &*line_timing : &cal->timing, &st);
         json j = run_json(*full_r);
         j["fidelity"] = "full";
         j["full"] = full_json(st);
@@ -910,6 +991,21 @@ int main(int argc, char** argv) {
       }
       if (o.fidelity != "full") {
         timed_r = run_line(o, o.speed, o.arms, progress, false, line_timing ? &*line_timing : nullptr);
+        // --fidelity both: the timed model's expected count, the mean over independent
+        // streams of its draws on the same supply (its own sampling noise averaged out)
+        if (full_r) {
+          double sum = timed_r->counts.packed;
+          json reps = json::array({timed_r->counts.packed});
+          for (int rep = 1; rep < kTimedReplications; ++rep) {
+            Options orep = o;
+            orep.draw_stream = static_cast<std::uint64_t>(rep);
+            const int p = run_line(orep, o.speed, o.arms, [](int, int) {}, false, &*line_timing).counts.packed;
+            sum += p;
+            reps.push_back(p);
+          }
+          timed_mean = sum / kTimedReplications;
+          report["timed_replications"] = reps;
+        }
         json j = run_json(*timed_r);
         j["fidelity"] = line_timing ? "timed_calibrated" : "timed";
         runs.push_back(j);
@@ -919,7 +1015,8 @@ int main(int argc, char** argv) {
       }
       report["runs"] = runs;
       if (full_r && timed_r) {
-        const int a = full_r->counts.packed, b = timed_r->counts.packed;
+        const int a = full_r->counts.packed;
+        const double b = timed_mean;
         const double diff = a > 0 ? std::abs(a - b) / double(a) : (b == 0 ? 0.0 : 1.0);
         report["agreement"] = {{"packed_full", a},
                                {"packed_timed", b},
@@ -929,9 +1026,9 @@ int main(int argc, char** argv) {
                                {"relative_difference", diff}};
         char b2[256];
         std::snprintf(b2, sizeof b2,
-                      "# Agreement\n\nStacks packed: full fidelity %d, timed (calibrated) %d of %d supplied: "
-                      "they differ by %.2f %%.\n\n",
-                      a, b, full_r->counts.supplied, 100 * diff);
+                      "# Agreement\n\nStacks packed: full fidelity %d, timed (calibrated) %.1f of %d supplied "
+                      "(the mean of %d streams of its draws): they differ by %.2f %%.\n\n",
+                      a, b, full_r->counts.supplied, kTimedReplications, 100 * diff);
         md << b2;
       }
       md << "Plots (" << (full_r ? "full fidelity" : "timed")
@@ -945,12 +1042,20 @@ int main(int argc, char** argv) {
       // that speed (the highest-speed search uses the one at --speed)
       std::optional<Calibration> cal;
       if (o.calibrated) cal = calibrate(so, o.speed);
-      const double cycle = cal ? cal->timing.cycle_time() : timing.cycle_time();
+      // The bound's cycle: the shortest expected cycle over the work area's touchdown
+      // positions, the cycle of an arm that always picks where picking is cheapest (a
+      // lower bound on any line's mean cycle per arm).
+      auto best_cycle = [&](double v, const Calibration* c) {
+        const Layout L = make_layout(so, make_timing(so), v, 1);
+        const CycleTiming t = c ? c->timing : base_timing(so, L, v);
+        return TimedArm(L.areas.front(), t).best_cycle_time();
+      };
+      const double cycle = best_cycle(o.speed, cal ? &*cal : nullptr);
       json sizing = json::array();
       md << "## Sizing (continuous line, one simulated hour, policy " << so.policy << ", grasp "
          << to_string(timing.grasp_timing) << ", cycle " << cycle << " s"
          << (cal ? ", calibrated from full fidelity at each speed" : "") << ")\n\n"
-         << "| belt (m/s) | stack period (s) | cycle (s) | bound ceil(cycle / period) | arms needed | packed "
+         << "| belt (m/s) | stack period (s) | best cycle over positions (s) | bound ceil(cycle / period) | arms needed | packed "
             "with one arm fewer (%) |\n"
          << "|---|---|---|---|---|---|\n";
       const int runs_expected = 5 * 4 + 5 * 14;
@@ -965,7 +1070,7 @@ int main(int argc, char** argv) {
       for (double v : kSpeeds) {
         std::optional<Calibration> cal_v;
         if (o.calibrated) cal_v = calibrate(so, v);
-        const double cycle_v = cal_v ? cal_v->timing.cycle_time() : cycle;
+        const double cycle_v = best_cycle(v, cal_v ? &*cal_v : nullptr);
         const int bound = arms_bound(cycle_v, stack_period(0.155, v));
         int needed = -1;
         double fewer = 100.0;

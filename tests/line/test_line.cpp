@@ -274,6 +274,55 @@ TEST_CASE("timed arm: phase times of one cycle, the grasp drawn on the event, th
   CHECK_THAT(last.box_wait, WithinAbs(20.0 - 11.51, 1e-9));
 }
 
+TEST_CASE("timed arm: observed cycles drawn by touchdown position, failures, the best cycle", "[line]") {
+  const double v = 0.02;
+  const WorkArea w = area(0, -1.0, 0.7, v, 0.9);
+  // Two clusters of observations: at u = -0.5 every cycle frees the arm 20 s after the
+  // touchdown; at u = +0.5 half of them pack (free after 12 s), half fail (free after 3 s).
+  CycleTiming t = joint_limit_cycle_timing();
+  auto obs = [](double u, double free, bool packed) {
+    ObservedCycle o;
+    o.u = u;
+    o.picked = packed ? 8.0 : free;
+    o.place_start = packed ? 9.0 : free;
+    o.placed = packed ? 10.0 : free;
+    o.free = free;
+    o.packed = packed;
+    return o;
+  };
+  t.observed = {obs(-0.5, 20.0, true), obs(-0.5, 20.0, true), obs(0.5, 12.0, true), obs(0.5, 3.0, false)};
+  t.observed_neighbours = 2;
+  TimedArm arm(w, t, 7);
+  // The expected cycle is the lead plus the mean of the packed neighbours: a failure frees
+  // the arm early but must not make the position look cheap.
+  CHECK_THAT(arm.expected_cycle_time(-0.5), WithinAbs(arm.lead_time(-0.5) + 20.0, 1e-9));
+  CHECK_THAT(arm.expected_cycle_time(0.5), WithinAbs(arm.lead_time(0.5) + 12.0, 1e-9));
+  CHECK_THAT(arm.best_cycle_time(), WithinAbs(0.9 + 12.0, 1e-9));  // no move extras: lead 0.9 s
+  BeltQueue q;
+  int failed = 0;
+  for (int k = 0; k < 200; ++k) {
+    const double t0 = std::max(0.0, arm.free_time());
+    const int id = q.add(0.5 - v * 0.9, t0, belt(v));  // touchdown at u = +0.5 when planned at t0
+    const auto ic = arm.earliest_intercept(q[id], t0);
+    REQUIRE(ic.has_value());
+    const ArmCycle c = arm.start_cycle(q[id], *ic);
+    if (c.packed) {
+      CHECK_THAT(c.free_time - c.touchdown_time, WithinAbs(12.0, 1e-9));
+      CHECK_THAT(c.placed_time - c.touchdown_time, WithinAbs(10.0, 1e-9));
+    } else {
+      ++failed;
+      CHECK_THAT(c.free_time - c.touchdown_time, WithinAbs(3.0, 1e-9));
+    }
+  }
+  // Binomial(200, 1/2): 100 ± 7 (1σ); 5σ either side.
+  CHECK(failed > 65);
+  CHECK(failed < 135);
+  // Observations out of time order are refused.
+  CycleTiming bad = t;
+  bad.observed[0].placed = 30.0;
+  CHECK_THROWS_AS(validate(bad), InvalidArgument);
+}
+
 TEST_CASE("dispatch: first-reachable, upstream arm first, the last arm takes the rest", "[line]") {
   const double v = 0.1;
   // Two arms, areas [0, 1] and [2, 3] m, cycle 10 s, no lead: a stack crosses an area in 10 s.

@@ -39,6 +39,24 @@ struct MoveTimeSample {
   double transfer_extra = 0;  ///< s, added to the transfer (top of the lift → pre-place pose)
 };
 
+/**
+ * @brief One cycle of an arm as it was observed (a full-fidelity run, or a real cell's
+ * log), its times relative to the touchdown the line planned it for.
+ *
+ * The line plans a touchdown at t1 = plan + lead(u); what happens from there, including
+ * a hover move that arrives late and is re-planned, a pick that fails, and whatever the
+ * arm does between picks (a move back to its start joints, a settle), is in these times.
+ */
+struct ObservedCycle {
+  double u = 0;            ///< m, planned touchdown position of the notch relative to the arm's base
+  double delay = 0;        ///< s, actual touchdown − planned (> 0 after a late hover move was re-planned)
+  double picked = 0;       ///< s, planned touchdown → end of the lift (a failed pick: back at P_start)
+  double place_start = 0;  ///< s, planned touchdown → the move into the box starts (without a box wait)
+  double placed = 0;       ///< s, planned touchdown → released in the box (a failed pick: back at P_start)
+  double free = 0;         ///< s, planned touchdown → free to plan again at P_start
+  bool packed = true;      ///< false: the pick failed and frees the arm at `free`
+};
+
 /// Durations (s) of the phases of one cycle; see the file comment for their source.
 struct CycleTiming {
   /// s, t_d: plan at P_start → touchdown (to hover 0.52 + wait 0.05 + descend 0.33; the
@@ -72,6 +90,14 @@ struct CycleTiming {
   /// interpolated and held at the ends; empty: the moves take the same time wherever
   /// the touchdown is.
   std::vector<MoveTimeSample> move_extra;
+  /// Observed cycles (a statistical model of the arm, fitted to a full-fidelity run or a
+  /// cell's log). Non-empty: everything after the touchdown is drawn per pick from the
+  /// `observed_neighbours` observations nearest in u (a nearest-neighbour bootstrap, Lall
+  /// & Sharma, Water Resources Research 32(3):679–693, 1996), and the expected cycle at u
+  /// is the lead plus the mean of those that packed; the phase durations then serve only the lead, the work
+  /// areas (follow_time_max()) and the box. Empty (default): the phases above.
+  std::vector<ObservedCycle> observed;
+  int observed_neighbours = 12;  ///< observations pooled per touchdown position (ours: ≈ 8 % of a 150-pick fit)
 
   /// s, the servo phases before the grasp (probe + slice + move down + slide).
   double servo_time() const noexcept { return probe + slice + move_down + slide; }
@@ -118,7 +144,9 @@ struct CycleTiming {
  * @brief Checks the timing.
  * @throws InvalidArgument naming the field ("timing.probe", ...): durations finite and
  * ≥ 0 (lead_time and zigzag may be 0 too), grasp_min ≤ grasp_max, stacks_per_box ≥ 1,
- * move_extra finite and strictly increasing in u.
+ * move_extra finite and strictly increasing in u, keeping the lead and (without observed
+ * cycles, which time everything after the touchdown themselves) the transfer ≥ 0,
+ * observed_neighbours ≥ 1, observed cycles ordered in time.
  */
 inline void validate(const CycleTiming& c) {
   auto nn = [](double x) { return std::isfinite(x) && x >= 0; };
@@ -145,11 +173,18 @@ inline void validate(const CycleTiming& c) {
     const MoveTimeSample& m = c.move_extra[i];
     STACKPICK_CHECK(std::isfinite(m.u) && std::isfinite(m.approach_extra) &&
                         std::isfinite(m.transfer_extra) && c.lead_time + m.approach_extra >= 0 &&
-                        c.to_box + m.transfer_extra >= 0,
+                        (c.to_box + m.transfer_extra >= 0 || !c.observed.empty()),
                     "timing.move_extra", "must be finite and keep the move times >= 0");
     STACKPICK_CHECK(i == 0 || m.u > c.move_extra[i - 1].u, "timing.move_extra",
                     "must be sorted by u, no repeats");
   }
+  STACKPICK_CHECK(c.observed_neighbours >= 1, "timing.observed_neighbours", "must be >= 1");
+  for (const ObservedCycle& o : c.observed)
+    STACKPICK_CHECK(std::isfinite(o.u) && std::isfinite(o.delay) && o.delay >= 0 && std::isfinite(o.free) &&
+                        o.delay <= o.picked && o.picked <= o.place_start && o.place_start <= o.placed &&
+                        o.placed <= o.free,
+                    "timing.observed",
+                    "needs finite times with 0 <= delay <= picked <= place_start <= placed <= free");
 }
 
 /// The cell simulation's joint-limit table (21.07 s; docs/cell-sim.md): the defaults of CycleTiming.

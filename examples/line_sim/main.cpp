@@ -356,7 +356,8 @@ RunResult run_line(const Options& o, double speed, int arms, Progress&& progress
     if (full) {
       linesim::CellArmParams ap = cell_arm_params(o, timing);
       if (given) ap.lead_margin = 0;  // a calibrated lead has it already
-      auto a = std::make_unique<RecordedCellArm>(std::make_unique<linesim::CellArm>(ap, area, speed, k, seed));
+      auto a =
+          std::make_unique<RecordedCellArm>(std::make_unique<linesim::CellArm>(ap, area, speed, k, seed));
       cells.push_back(a.get());
       arm_models.push_back(std::move(a));
     } else {
@@ -512,9 +513,8 @@ Calibration calibrate(const Options& o, double speed) {
   const CycleTiming base = base_timing(o, layout, speed);
   const WorkArea& area = layout.areas.front();
   linesim::CellArmParams ap = cell_arm_params(o, base);
-  // durations of the cycle as it runs: the physics judge's findings are counted, not
-  // failing the picks (a pick failed in the box has no place phase to time)
-  ap.cfg.physics_verdict = false;
+  // the run's physics verdict: its failed picks are part of the model (the phase means
+  // come from the picks that packed)
   ap.late_step = 0.1;  // finer steps of the lead where the timed model's is too short
   linesim::CellArm arm(ap, area, speed, 0, o.seed * 31337 + 5);
   Calibration c;
@@ -960,7 +960,10 @@ int main(int argc, char** argv) {
         run_line(
             oc, o.speed, o.arms, [](int, int) {}, true, &cal->timing, &st);
         const int failed = st.failed;
-        line_timing = with_observed(cal->timing, st.observed);
+        // the line's cycles, and the sweep's for the touchdown positions the line did not visit
+        std::vector<ObservedCycle> obs = cal->timing.observed;
+        obs.insert(obs.end(), st.observed.begin(), st.observed.end());
+        line_timing = with_observed(cal->timing, obs);
         char b[256];
         std::snprintf(
             b, sizeof b,
@@ -968,12 +971,11 @@ int main(int argc, char** argv) {
             "picks failed), drawn from the %d nearest in touchdown position.\n\n",
             st.picks, static_cast<unsigned long long>(oc.seed), failed, line_timing->observed_neighbours);
         md << b;
-        report["calibration"]["line_fit"] = {
-            {"seed", oc.seed},
-            {"cycles", st.picks},
-            {"failed", failed},
-            {"neighbours", line_timing->observed_neighbours},
-            {"observed", observed_json(line_timing->observed)}};
+        report["calibration"]["line_fit"] = {{"seed", oc.seed},
+                                             {"cycles", st.picks},
+                                             {"failed", failed},
+                                             {"neighbours", line_timing->observed_neighbours},
+                                             {"observed", observed_json(line_timing->observed)}};
       }
       json runs = json::array();
       std::optional<RunResult> full_r, timed_r;
@@ -981,7 +983,8 @@ int main(int argc, char** argv) {
       if (o.fidelity != "timed") {
         FullStats st;
         // planned with the timed model's expected cycles, so both lines dispatch alike
-        full_r = run_line(o, o.speed, o.arms, progress, true, line_timing ? &*line_timing : &cal->timing, &st);
+        full_r =
+            run_line(o, o.speed, o.arms, progress, true, line_timing ? &*line_timing : &cal->timing, &st);
         json j = run_json(*full_r);
         j["fidelity"] = "full";
         j["full"] = full_json(st);
@@ -999,7 +1002,9 @@ int main(int argc, char** argv) {
           for (int rep = 1; rep < kTimedReplications; ++rep) {
             Options orep = o;
             orep.draw_stream = static_cast<std::uint64_t>(rep);
-            const int p = run_line(orep, o.speed, o.arms, [](int, int) {}, false, &*line_timing).counts.packed;
+            const int p = run_line(
+                              orep, o.speed, o.arms, [](int, int) {}, false, &*line_timing)
+                              .counts.packed;
             sum += p;
             reps.push_back(p);
           }
@@ -1025,10 +1030,11 @@ int main(int argc, char** argv) {
                                {"packed_fraction_timed", double(b) / std::max(1, timed_r->counts.supplied)},
                                {"relative_difference", diff}};
         char b2[256];
-        std::snprintf(b2, sizeof b2,
-                      "# Agreement\n\nStacks packed: full fidelity %d, timed (calibrated) %.1f of %d supplied "
-                      "(the mean of %d streams of its draws): they differ by %.2f %%.\n\n",
-                      a, b, full_r->counts.supplied, kTimedReplications, 100 * diff);
+        std::snprintf(
+            b2, sizeof b2,
+            "# Agreement\n\nStacks packed: full fidelity %d, timed (calibrated) %.1f of %d supplied "
+            "(the mean of %d streams of its draws): they differ by %.2f %%.\n\n",
+            a, b, full_r->counts.supplied, kTimedReplications, 100 * diff);
         md << b2;
       }
       md << "Plots (" << (full_r ? "full fidelity" : "timed")
@@ -1041,7 +1047,16 @@ int main(int argc, char** argv) {
       // --calibrated: each speed's timed arms from a full-fidelity calibration sweep at
       // that speed (the highest-speed search uses the one at --speed)
       std::optional<Calibration> cal;
-      if (o.calibrated) cal = calibrate(so, o.speed);
+      // The sizing model is the cycle of picks that pack: a failed pick loses its stack
+      // whatever the arm count (report.md "Calibration" gives the failure rate).
+      auto packed_only = [](Calibration c) {
+        std::vector<ObservedCycle> obs;
+        for (const ObservedCycle& x : c.timing.observed)
+          if (x.packed) obs.push_back(x);
+        c.timing = with_observed(c.timing, obs);
+        return c;
+      };
+      if (o.calibrated) cal = packed_only(calibrate(so, o.speed));
       // The bound's cycle: the shortest expected cycle over the work area's touchdown
       // positions, the cycle of an arm that always picks where picking is cheapest (a
       // lower bound on any line's mean cycle per arm).
@@ -1055,9 +1070,9 @@ int main(int argc, char** argv) {
       md << "## Sizing (continuous line, one simulated hour, policy " << so.policy << ", grasp "
          << to_string(timing.grasp_timing) << ", cycle " << cycle << " s"
          << (cal ? ", calibrated from full fidelity at each speed" : "") << ")\n\n"
-         << "| belt (m/s) | stack period (s) | best cycle over positions (s) | bound ceil(cycle / period) | arms needed | packed "
-            "with one arm fewer (%) |\n"
-         << "|---|---|---|---|---|---|\n";
+         << "| belt (m/s) | stack period (s) | best cycle over positions (s) | bound ceil(cycle / period) | "
+            "arms needed | calibration picks failed (not in the model) | packed with one arm fewer (%) |\n"
+         << "|---|---|---|---|---|---|---|\n";
       const int runs_expected = 5 * 4 + 5 * 14;
       int runs = 0;
       auto tick = [&](const char* what) {
@@ -1069,10 +1084,12 @@ int main(int argc, char** argv) {
       auto none = [](int, int) {};
       for (double v : kSpeeds) {
         std::optional<Calibration> cal_v;
-        if (o.calibrated) cal_v = calibrate(so, v);
+        if (o.calibrated) cal_v = packed_only(calibrate(so, v));
         const double cycle_v = best_cycle(v, cal_v ? &*cal_v : nullptr);
         const int bound = arms_bound(cycle_v, stack_period(0.155, v));
         int needed = -1;
+        const int failed_at = cal_v ? cal_v->failed : 0;
+        const int supplied_at = cal_v ? static_cast<int>(cal_v->picks.size()) : 0;
         double fewer = 100.0;
         for (int n = 1; n <= bound + 4; ++n) {
           const RunResult r = run_line(so, v, n, none, false, cal_v ? &cal_v->timing : nullptr);
@@ -1084,12 +1101,16 @@ int main(int argc, char** argv) {
           fewer = 100.0 * r.counts.packed / r.counts.supplied;
         }
         char b[256];
-        std::snprintf(b, sizeof b, "| %.3f | %.2f | %.2f | %d | %d | %.1f |\n", v, stack_period(0.155, v),
-                      cycle_v, bound, needed, fewer);
+        std::snprintf(b, sizeof b, "| %.3f | %.2f | %.2f | %d | %d | %d of %d | %.1f |\n", v,
+                      stack_period(0.155, v), cycle_v, bound, needed, failed_at, supplied_at, fewer);
         md << b;
         std::printf("speed %.3f m/s: period %.2f s, bound %d, arms needed %d\n", v, stack_period(0.155, v),
                     bound, needed);
-        sizing.push_back({{"speed", v}, {"cycle_time", cycle_v}, {"arms_needed", needed}, {"bound", bound}});
+        sizing.push_back({{"speed", v},
+                          {"cycle_time", cycle_v},
+                          {"arms_needed", needed},
+                          {"bound", bound},
+                          {"calibration_failed_picks", failed_at}});
       }
       md << "\n| arms | highest speed packing 100 % for an hour (m/s) | bound arms · 0.155 / cycle (m/s) "
             "|\n|---|---|---|\n";

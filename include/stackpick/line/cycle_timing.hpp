@@ -97,7 +97,8 @@ struct CycleTiming {
   /// is the lead plus the mean of those that packed; the phase durations then serve only the lead, the work
   /// areas (follow_time_max()) and the box. Empty (default): the phases above.
   std::vector<ObservedCycle> observed;
-  int observed_neighbours = 12;  ///< observations pooled per touchdown position (ours: ≈ 8 % of a 150-pick fit)
+  int observed_neighbours =
+      12;  ///< observations pooled per touchdown position (ours: ≈ 8 % of a 150-pick fit)
 
   /// s, the servo phases before the grasp (probe + slice + move down + slide).
   double servo_time() const noexcept { return probe + slice + move_down + slide; }

@@ -162,7 +162,8 @@ class TimedArm : public LineArm {
   }
   ArmCycle start_observed(const BeltStack& s, const LineIntercept& plan) {
     const std::vector<std::size_t>& pool = pools_[pool_index(plan.touchdown_position - area_.arm_position)];
-    const auto j = std::min(pool.size() - 1, static_cast<std::size_t>(rng_.uniform() * static_cast<double>(pool.size())));
+    const auto j = std::min(pool.size() - 1,
+                            static_cast<std::size_t>(rng_.uniform() * static_cast<double>(pool.size())));
     const ObservedCycle& o = timing_.observed[pool[j]];
     const double t1 = plan.touchdown_time;
     ArmCycle c;

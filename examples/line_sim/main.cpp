@@ -1065,14 +1065,36 @@ int main(int argc, char** argv) {
         const CycleTiming t = c ? c->timing : base_timing(so, L, v);
         return TimedArm(L.areas.front(), t).best_cycle_time();
       };
-      const double cycle = best_cycle(o.speed, cal ? &*cal : nullptr);
+      // The least mean time per stack an arm of a continuous line can reach, whatever the
+      // dispatcher: when it is free, the touchdowns it can have now are a lattice 0.155 m
+      // apart (one per stack, every stack in its area free to take), and waiting w s for a
+      // stack to come to a cheaper position costs w. Averaged over the lattice's offset:
+      // E_phi min_{j, w >= 0} (cycle(phi + j 0.155 + v w) + w).
+      auto reachable_cycle = [&](double v, const Calibration* c) {
+        const Layout L = make_layout(so, make_timing(so), v, 1);
+        const CycleTiming t = c ? c->timing : base_timing(so, L, v);
+        const WorkArea& w = L.areas.front();
+        const TimedArm arm(w, t);
+        double sum = 0;
+        int n = 0;
+        for (double phi = 0; phi < 0.155 - 1e-9; phi += 0.005, ++n) {
+          double best = std::numeric_limits<double>::infinity();
+          for (double p = w.upstream + phi; p <= w.exit; p += 0.155)
+            for (double q = p; q <= w.exit; q += 0.005)
+              best = std::min(best, arm.expected_cycle_time(q) + (q - p) / v);
+          sum += best;
+        }
+        return sum / n;
+      };
+      const double cycle = reachable_cycle(o.speed, cal ? &*cal : nullptr);
       json sizing = json::array();
       md << "## Sizing (continuous line, one simulated hour, policy " << so.policy << ", grasp "
-         << to_string(timing.grasp_timing) << ", cycle " << cycle << " s"
+         << to_string(timing.grasp_timing) << ", least mean time per stack at --speed " << cycle << " s"
          << (cal ? ", calibrated from full fidelity at each speed" : "") << ")\n\n"
-         << "| belt (m/s) | stack period (s) | best cycle over positions (s) | bound ceil(cycle / period) | "
+         << "| belt (m/s) | stack period (s) | best cycle over positions (s) | least mean time per stack an "
+            "arm can reach (s) | bound ceil(that / period) | "
             "arms needed | calibration picks failed (not in the model) | packed with one arm fewer (%) |\n"
-         << "|---|---|---|---|---|---|---|\n";
+         << "|---|---|---|---|---|---|---|---|\n";
       const int runs_expected = 5 * 4 + 5 * 14;
       int runs = 0;
       auto tick = [&](const char* what) {
@@ -1086,7 +1108,9 @@ int main(int argc, char** argv) {
         std::optional<Calibration> cal_v;
         if (o.calibrated) cal_v = packed_only(calibrate(so, v));
         const double cycle_v = best_cycle(v, cal_v ? &*cal_v : nullptr);
-        const int bound = arms_bound(cycle_v, stack_period(0.155, v));
+        const double reach_v = reachable_cycle(v, cal_v ? &*cal_v : nullptr);
+        // the bound on the least mean time per stack an arm can reach (reachable_cycle)
+        const int bound = arms_bound(reach_v, stack_period(0.155, v));
         int needed = -1;
         const int failed_at = cal_v ? cal_v->failed : 0;
         const int supplied_at = cal_v ? static_cast<int>(cal_v->picks.size()) : 0;
@@ -1101,8 +1125,8 @@ int main(int argc, char** argv) {
           fewer = 100.0 * r.counts.packed / r.counts.supplied;
         }
         char b[256];
-        std::snprintf(b, sizeof b, "| %.3f | %.2f | %.2f | %d | %d | %d of %d | %.1f |\n", v,
-                      stack_period(0.155, v), cycle_v, bound, needed, failed_at, supplied_at, fewer);
+        std::snprintf(b, sizeof b, "| %.3f | %.2f | %.2f | %.2f | %d | %d | %d of %d | %.1f |\n", v,
+                      stack_period(0.155, v), cycle_v, reach_v, bound, needed, failed_at, supplied_at, fewer);
         md << b;
         std::printf("speed %.3f m/s: period %.2f s, bound %d, arms needed %d\n", v, stack_period(0.155, v),
                     bound, needed);
@@ -1110,6 +1134,7 @@ int main(int argc, char** argv) {
                           {"cycle_time", cycle_v},
                           {"arms_needed", needed},
                           {"bound", bound},
+                          {"reachable_cycle_time", reach_v},
                           {"calibration_failed_picks", failed_at}});
       }
       md << "\n| arms | highest speed packing 100 % for an hour (m/s) | bound arms · 0.155 / cycle (m/s) "

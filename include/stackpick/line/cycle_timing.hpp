@@ -188,7 +188,10 @@ inline void validate(const CycleTiming& c) {
                     "needs finite times with 0 <= delay <= picked <= place_start <= placed <= free");
 }
 
-/// The cell simulation's joint-limit table (21.07 s; docs/cell-sim.md): the defaults of CycleTiming.
+/// The cell simulation's joint-limit table (21.07 s; docs/cell-sim.md): the defaults of
+/// CycleTiming. The cell as the cell simulation measures it; a line's full-fidelity arm adds
+/// its moves between picks and its failures, which a model fitted to it carries
+/// (CycleTiming::observed; docs/line.md "Calibration of the timed model").
 inline CycleTiming joint_limit_cycle_timing() { return CycleTiming{}; }
 
 /// The cell simulation's thesis-timing table (44.62 s + 1 s of perception at P_start;

@@ -94,6 +94,73 @@ void BM_Stackpick_EdgesDetect(benchmark::State& state) {
 }
 BENCHMARK(BM_Stackpick_EdgesDetect)->Unit(benchmark::kMicrosecond);
 
+// The depth front end's stages on the reference frame, each alone (the profile per stage
+// the whole pipeline's time is split into; detail::DetectionCore as the detector holds it).
+struct CoreFixture {
+  detail::DetectionCore<double> core{CameraModeld(), CameraFile::default_world_T_camera(), 0.001, cv::Rect{},
+                                     NotchCellGeometry{}};
+  EnvelopeBox<double> box{};
+  CoreFixture() {
+    const Fixture& f = fixture();
+    core.segment(f.frame.depth, box);
+    core.fit_notch_edge(f.frame.color, box, HardwareNotchParams{}.side_clip_px);
+  }
+};
+
+CoreFixture& core_fixture() {
+  static CoreFixture c;
+  return c;
+}
+
+void BM_Stage_Segment(benchmark::State& state) {
+  CoreFixture& c = core_fixture();
+  const Fixture& f = fixture();
+  EnvelopeBox<double> box{};
+  for (auto _ : state) {
+    c.core.segment(f.frame.depth, box);
+    benchmark::DoNotOptimize(box.top_height);
+  }
+}
+BENCHMARK(BM_Stage_Segment)->Unit(benchmark::kMicrosecond);
+
+void BM_Stage_TopPlaneFit(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const CoreFixture& c = core_fixture();
+  Deprojectord deproj(CameraModeld(), CameraFile::default_world_T_camera(), 0.001,
+                      detail::DetectionCore<double>::plane_params());
+  const auto& r = c.box.pixel_bbox;
+  const cv::Rect inner(r[0] + r[2] / 8, r[1] + r[3] / 4, r[2] * 3 / 4, r[3] / 2);
+  PlaneFitResult<double> res;
+  for (auto _ : state) {
+    deproj.fit_region_plane(f.frame.depth, inner, res);
+    benchmark::DoNotOptimize(res.plane.offset);
+  }
+}
+BENCHMARK(BM_Stage_TopPlaneFit)->Unit(benchmark::kMicrosecond);
+
+void BM_Stage_NotchEdge(benchmark::State& state) {
+  const Fixture& f = fixture();
+  CoreFixture& c = core_fixture();
+  EnvelopeBox<double> box = c.box;
+  for (auto _ : state) {
+    c.core.fit_notch_edge(f.frame.color, box, HardwareNotchParams{}.side_clip_px);
+    benchmark::DoNotOptimize(box.edge_v0);
+  }
+}
+BENCHMARK(BM_Stage_NotchEdge)->Unit(benchmark::kMicrosecond);
+
+void BM_Stage_Dimensions(benchmark::State& state) {
+  const Fixture& f = fixture();
+  CoreFixture& c = core_fixture();
+  for (auto _ : state) {
+    const auto lead = c.core.leading_end(f.frame.depth, c.box);
+    const double len = c.core.line_length(f.frame.depth, c.box);
+    benchmark::DoNotOptimize(lead);
+    benchmark::DoNotOptimize(len);
+  }
+}
+BENCHMARK(BM_Stage_Dimensions)->Unit(benchmark::kMicrosecond);
+
 // The frames that cost the pipeline most (more candidates, glare runs, a steep scan
 // band, a wide or a small line), each against the thesis chain on its own isolation.
 struct Scene {

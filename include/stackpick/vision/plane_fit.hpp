@@ -98,23 +98,42 @@ template <typename Scalar, typename Weight>
 bool weighted_plane(const Vector3<Scalar>* pts, std::size_t n, const Weight& weight,
                     Plane<Scalar>& out) noexcept {
   // Accumulate in double: sums of ~1e4 float points would otherwise lose the millimetres.
+  // The weights of up to kCache points are kept for the second pass (the same values).
+  constexpr std::size_t kCache = 1024;
+  double wcache[kCache];
+  const bool cached = n <= kCache;
   double sw = 0;
   Eigen::Vector3d s1 = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const double w = static_cast<double>(weight(pts[i]));
+    if (cached) wcache[i] = w;
     if (w <= 0) continue;
     sw += w;
     s1 += w * pts[i].template cast<double>();
   }
   if (!(sw > 0)) return false;
   const Eigen::Vector3d c = s1 / sw;
-  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  // The scatter's lower triangle only: the eigensolver reads nothing else.
+  double s00 = 0, s10 = 0, s20 = 0, s11 = 0, s21 = 0, s22 = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double w = static_cast<double>(weight(pts[i]));
+    const double w = cached ? wcache[i] : static_cast<double>(weight(pts[i]));
     if (w <= 0) continue;
     const Eigen::Vector3d d = pts[i].template cast<double>() - c;
-    S.noalias() += w * d * d.transpose();
+    const double wd0 = w * d(0), wd1 = w * d(1), wd2 = w * d(2);
+    s00 += d(0) * wd0;
+    s10 += d(0) * wd1;
+    s20 += d(0) * wd2;
+    s11 += d(1) * wd1;
+    s21 += d(1) * wd2;
+    s22 += d(2) * wd2;
   }
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  S(0, 0) = s00;
+  S(1, 0) = s10;
+  S(2, 0) = s20;
+  S(1, 1) = s11;
+  S(2, 1) = s21;
+  S(2, 2) = s22;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(S);
   if (es.info() != Eigen::Success) return false;
   // Degenerate when the two largest spreads do not both dominate the smallest.
@@ -150,9 +169,15 @@ PlaneFitResult<Scalar> fit_plane(const Vector3<Scalar>* points, std::size_t n,
   Plane<Scalar> best;
   best.normal = up;
   int best_count = -1;
+  // Inliers of a hypothesis, or any count <= best_count once the points left cannot lift
+  // it above best_count (only a strictly larger count replaces the best: same result).
   const auto count_inliers = [&](const Plane<Scalar>& pl) {
     int c = 0;
-    for (std::size_t i = 0; i < n; ++i) c += std::abs(pl.distance(points[i])) <= thr ? 1 : 0;
+    for (std::size_t i0 = 0; i0 < n; i0 += 128) {
+      const std::size_t i1 = n - i0 > 128 ? i0 + 128 : n;
+      for (std::size_t i = i0; i < i1; ++i) c += std::abs(pl.distance(points[i])) <= thr ? 1 : 0;
+      if (c + static_cast<long long>(n - i1) <= static_cast<long long>(best_count)) return c;
+    }
     return c;
   };
   for (int it = 0; it < params.ransac_iterations; ++it) {
@@ -200,6 +225,8 @@ PlaneFitResult<Scalar> fit_plane(const Vector3<Scalar>* points, std::size_t n,
       res.status = PlaneFitStatus::Degenerate;
       return res;
     }
+    // A fixed point: the next pass would weight every point as this one did.
+    if (pl.normal == ref.normal && pl.offset == ref.offset) break;
   }
   if (pl.normal.dot(up) < Scalar(0)) {
     pl.normal = -pl.normal;

@@ -140,14 +140,18 @@ class DetectionCore {
   }
 
   /**
-   * @brief Thesis 4.2 step 1: heights above W's z = 0 from depth on a stride-4 grid,
+   * @brief Thesis 4.2 step 1: heights above W's z = 0 from depth on the kStride grid,
    * Otsu's split into support and stack tops, Suzuki contours (cv::findContours) of the
    * top mask, the largest one's bounding box.
    * @return false when no surface at least min_stack_height above the support exists.
    */
   bool segment(const cv::Mat& depth, EnvelopeBox<Scalar>& box) noexcept {
-    std::fill(hist_.begin(), hist_.end(), 0);
-    std::fill(hsum_.begin(), hsum_.end(), 0.0);
+    // Only the bins the last frame filled are non-zero.
+    if (hist_hi_ >= hist_lo_) {
+      std::fill(hist_.begin() + hist_lo_, hist_.begin() + hist_hi_ + 1, 0);
+      std::fill(hsum_.begin() + hist_lo_, hsum_.begin() + hist_hi_ + 1, 0.0);
+    }
+    int lo = kBins, hi = -1;
     const float tz = float(T_.translation().z());
     const float ds = float(depth_scale_);
     for (int j = 0; j < gh_; ++j) {
@@ -162,13 +166,19 @@ class DetectionCore {
         }
         const float h = tz + a * float(raw) * ds;
         heights_[k] = h;
-        const int bin = int(std::floor((h - kHmin) / kBinWidth));
-        if (bin >= 0 && bin < kBins) {
+        // floor() as truncation, on the bins' range only (where the two agree).
+        const float x = (h - kHmin) / kBinWidth;
+        if (x >= 0.0f && x < float(kBins)) {
+          const int bin = int(x);
           ++hist_[std::size_t(bin)];
           hsum_[std::size_t(bin)] += double(h);
+          lo = std::min(lo, bin);
+          hi = std::max(hi, bin);
         }
       }
     }
+    hist_lo_ = lo;
+    hist_hi_ = hi;
     const int split = otsu_bin(hist_.data(), kBins);
     if (split < 0) return false;
     // Three height classes can be in view: the support, the stack tops and something
@@ -181,46 +191,48 @@ class DetectionCore {
     const int s_hi = s_hi_rel < 0 ? -1 : split + 1 + s_hi_rel;
     const std::array<std::array<int, 3>, 3> tries{
         {{{split, split + 1, kBins - 1}}, {{s_lo, s_lo + 1, split}}, {{split, split + 1, s_hi}}}};
-    float h_sup = 0, h_top = 0;
-    cv::Rect r;
-    double best_area = 0;
-    int chosen = -1;
-    for (int pass = 0; pass < 2; ++pass) {
-      for (int ti = 0; ti < int(tries.size()); ++ti) {
-        if (pass == 1 && ti != chosen) continue;
-        const auto& t = tries[std::size_t(ti)];
-        if (t[0] < 0 || t[2] < t[1]) continue;
-        const int sup = median_bin(hist_.data(), 0, t[0]);
-        const int top = median_bin(hist_.data(), t[1], t[2]);
-        if (sup < 0 || top < 0) continue;
-        // Trimmed means around each class median (±8 mm): sub-millimetre from thousands of
-        // noisy samples; the top height sets the scale of every notch position.
-        const float hs = trimmed_mean(sup, 8), ht = trimmed_mean(top, 8);
-        if (!(ht - hs >= float(cell_.min_stack_height)) || !(ht - hs <= float(cell_.max_stack_height)))
-          continue;
-        if (pass == 0) {
-          // The class's own surface: grid cells within a quarter of the stack height of
-          // its height (a class straddling two surfaces has few).
-          const float band = 0.25f * (ht - hs);
-          double area = 0;
-          for (const float h : heights_) area += std::abs(h - ht) <= band ? 1.0 : 0.0;
-          if (area > best_area) {
-            best_area = area;
-            chosen = ti;
-          }
-          continue;
-        }
-        cv::Rect rr;
-        double area = 0;
-        if (!top_mask_box(hs, ht, rr, area)) continue;
-        if (pass == 1) {  // the chosen split's mask stays in mask_ (the edge search reads it)
-          h_sup = hs;
-          h_top = ht;
-          r = rr;
-        }
-      }
-      if (chosen < 0) return false;
+    // Each try's class heights (empty when its classes are not a stack height apart).
+    std::array<float, 3> t_sup{}, t_top{};
+    std::array<bool, 3> t_ok{};
+    for (int ti = 0; ti < int(tries.size()); ++ti) {
+      const auto& t = tries[std::size_t(ti)];
+      if (t[0] < 0 || t[2] < t[1]) continue;
+      const int sup = median_bin(hist_.data(), 0, t[0]);
+      const int top = median_bin(hist_.data(), t[1], t[2]);
+      if (sup < 0 || top < 0) continue;
+      // Trimmed means around each class median (±8 mm): sub-millimetre from thousands of
+      // noisy samples; the top height sets the scale of every notch position.
+      const float hs = trimmed_mean(sup, 8), ht = trimmed_mean(top, 8);
+      if (!(ht - hs >= float(cell_.min_stack_height)) || !(ht - hs <= float(cell_.max_stack_height)))
+        continue;
+      t_sup[std::size_t(ti)] = hs;
+      t_top[std::size_t(ti)] = ht;
+      t_ok[std::size_t(ti)] = true;
     }
+    // Each class's own surface: grid cells within a quarter of the stack height of its
+    // height (a class straddling two surfaces has few), for all tries in one sweep.
+    std::array<float, 3> band{{-1.0f, -1.0f, -1.0f}};
+    for (std::size_t ti = 0; ti < 3; ++ti)
+      if (t_ok[ti]) band[ti] = 0.25f * (t_top[ti] - t_sup[ti]);
+    int c0 = 0, c1 = 0, c2 = 0;
+    for (const float h : heights_) {
+      c0 += std::abs(h - t_top[0]) <= band[0] ? 1 : 0;
+      c1 += std::abs(h - t_top[1]) <= band[1] ? 1 : 0;
+      c2 += std::abs(h - t_top[2]) <= band[2] ? 1 : 0;
+    }
+    const std::array<int, 3> cells{{c0, c1, c2}};
+    int chosen = -1;
+    for (int ti = 0, best = 0; ti < 3; ++ti)
+      if (t_ok[std::size_t(ti)] && cells[std::size_t(ti)] > best) {
+        best = cells[std::size_t(ti)];
+        chosen = ti;
+      }
+    if (chosen < 0) return false;
+    const float h_sup = t_sup[std::size_t(chosen)], h_top = t_top[std::size_t(chosen)];
+    cv::Rect r;
+    double area = 0;
+    if (!top_mask_box(h_sup, h_top, r, area))
+      return false;  // its mask stays in mask_ (the edge search reads it)
     if (r.area() == 0) return false;
     box.pixel_bbox = {{r.x, r.y, r.width, r.height}};
     box.top_height = Scalar(h_top);
@@ -409,23 +421,14 @@ class DetectionCore {
     const float tol = float(mm_per_px);
     int best_count = 0;
     float best_lo = 0, best_slope = 0;
-    for (int i = 0; i < m; ++i) order_[std::size_t(i)] = i;
     for (int k = 0; k <= 16; ++k) {
       // (k + 1) / 2 in integers: the slopes 0, ±1, ±2, … steps of 0.0025 in turn.
       const float sl =
           0.0025f * float((k + 1) / 2) * (k % 2 ? 1.0f : -1.0f);  // NOLINT(bugprone-integer-division)
-      // Sorted residuals by insertion from the previous slope's order: nearly sorted already.
-      for (int i = 0; i < m; ++i) {
-        const int id = order_[std::size_t(i)];
-        const float r = wx_[std::size_t(id)] - sl * wy_[std::size_t(id)];
-        int j = i;
-        for (; j > 0 && rs_[std::size_t(j - 1)] > r; --j) {
-          rs_[std::size_t(j)] = rs_[std::size_t(j - 1)];
-          order_[std::size_t(j)] = order_[std::size_t(j - 1)];
-        }
-        rs_[std::size_t(j)] = r;
-        order_[std::size_t(j)] = id;
-      }
+      // The sorted residuals (finite: every point met the top plane). The order between
+      // slopes of opposite sign is far from sorted, so a sort, not insertion from the last.
+      for (int i = 0; i < m; ++i) rs_[std::size_t(i)] = wx_[std::size_t(i)] - sl * wy_[std::size_t(i)];
+      std::sort(rs_.begin(), rs_.begin() + m);
       for (int i = 0, j = 0; i < m; ++i) {
         while (j < m && rs_[std::size_t(j)] <= rs_[std::size_t(i)] + tol) ++j;
         if (j - i > best_count) {
@@ -715,12 +718,12 @@ class DetectionCore {
   std::vector<float> coeff_, coeff_y_, heights_;
   std::vector<int> hist_;
   std::vector<double> hsum_;
+  int hist_lo_ = 0, hist_hi_ = kBins - 1;  // the range of bins segment() filled last
   cv::Mat mask_;
   std::vector<std::vector<cv::Point>> contours_;
   Deprojector<Scalar> deproj_;
   PlaneFitResult<Scalar> plane_{};
   std::array<float, 1024> xs_{}, ys_{}, ws_{}, wsi_{}, wx_{}, wy_{}, rs_{};
-  std::array<int, 1024> order_{};
   int downstream_u_ = 1;
   int notch_v_ = -1;
 };

@@ -29,6 +29,9 @@ inline int otsu_bin(const int* hist, int n) noexcept {
   double w0 = 0, sum0 = 0, best = -1;
   int best_i = -1;
   for (int i = 0; i < n - 1; ++i) {
+    // An empty bin repeats the previous bin's split (which did not, or did, become the
+    // best already): skipping it changes nothing, and most of the bins are empty.
+    if (hist[i] == 0) continue;
     w0 += hist[i];
     sum0 += double(i) * hist[i];
     if (w0 <= 0) continue;

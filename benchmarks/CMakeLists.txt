@@ -61,3 +61,8 @@ if(TARGET collision_bench)
     target_compile_definitions(collision_bench PRIVATE STACKPICK_HAVE_FCL=1)
   endif()
 endif()
+
+# detect_bench times the harder scenes the accuracy tests score (their shared set-up).
+if(TARGET detect_bench)
+  target_include_directories(detect_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../tests/detect)
+endif()

@@ -11,10 +11,82 @@
 #include <stackpick/vision/edges_notch_detector.hpp>
 
 #include "bench_main.hpp"
+#include "harder_scenes.hpp"
+
+// Heap allocations per frame: with glibc every malloc of the process (OpenCV's
+// fastMalloc and operator new included) passes through this counter. Elsewhere (and under
+// the sanitizers, which own malloc) the counter reads 0 and the benchmarks say so.
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define STACKPICK_BENCH_NO_MALLOC_COUNT 1
+#endif
+#endif
+#else
+#define STACKPICK_BENCH_NO_MALLOC_COUNT 1
+#endif
+#ifndef STACKPICK_BENCH_NO_MALLOC_COUNT
+#include <atomic>
+#include <cerrno>
+extern "C" {
+void* __libc_malloc(std::size_t);                 // NOLINT(bugprone-reserved-identifier)
+void* __libc_calloc(std::size_t, std::size_t);    // NOLINT(bugprone-reserved-identifier)
+void* __libc_realloc(void*, std::size_t);         // NOLINT(bugprone-reserved-identifier)
+void* __libc_memalign(std::size_t, std::size_t);  // NOLINT(bugprone-reserved-identifier)
+}
+namespace {
+std::atomic<long> g_mallocs{0};
+}
+extern "C" {
+void* malloc(std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, n);
+}
+int posix_memalign(void** out, std::size_t align, std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  void* p = __libc_memalign(align, n);
+  if (p == nullptr) return ENOMEM;
+  *out = p;
+  return 0;
+}
+void* aligned_alloc(std::size_t align, std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(align, n);
+}
+void* memalign(std::size_t align, std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(align, n);
+}
+}
+namespace {
+long malloc_count() { return g_mallocs.load(std::memory_order_relaxed); }
+}  // namespace
+#else
+namespace {
+long malloc_count() { return 0; }
+}  // namespace
+#endif
 
 namespace {
 
 using namespace stackpick;
+
+/// Heap allocations per iteration of a benchmark loop, as a counter.
+struct AllocationCounter {
+  long start = malloc_count();
+  void report(benchmark::State& state) const {
+    state.counters["allocs/frame"] =
+        double(malloc_count() - start) / double(std::max<benchmark::IterationCount>(1, state.iterations()));
+  }
+};
 
 struct Fixture {
   RgbdFrame frame;
@@ -62,10 +134,12 @@ void BM_Stackpick_HardwareDetect(benchmark::State& state) {
   HardwareNotchDetectord det(CameraModeld(), CameraFile::default_world_T_camera(), 0.001);
   NotchDetectiond out;
   det.detect(f.frame.color, f.frame.depth, out);
+  const AllocationCounter allocs;
   for (auto _ : state) {
     det.detect(f.frame.color, f.frame.depth, out);
     benchmark::DoNotOptimize(out.notches.data());
   }
+  allocs.report(state);
   state.counters["notches"] = double(out.notches.size());
 }
 BENCHMARK(BM_Stackpick_HardwareDetect)->Unit(benchmark::kMicrosecond);
@@ -116,10 +190,12 @@ void BM_Stage_Segment(benchmark::State& state) {
   CoreFixture& c = core_fixture();
   const Fixture& f = fixture();
   EnvelopeBox<double> box{};
+  const AllocationCounter allocs;
   for (auto _ : state) {
     c.core.segment(f.frame.depth, box);
     benchmark::DoNotOptimize(box.top_height);
   }
+  allocs.report(state);
 }
 BENCHMARK(BM_Stage_Segment)->Unit(benchmark::kMicrosecond);
 
@@ -131,10 +207,12 @@ void BM_Stage_TopPlaneFit(benchmark::State& state) {
   const auto& r = c.box.pixel_bbox;
   const cv::Rect inner(r[0] + r[2] / 8, r[1] + r[3] / 4, r[2] * 3 / 4, r[3] / 2);
   PlaneFitResult<double> res;
+  const AllocationCounter allocs;
   for (auto _ : state) {
     deproj.fit_region_plane(f.frame.depth, inner, res);
     benchmark::DoNotOptimize(res.plane.offset);
   }
+  allocs.report(state);
 }
 BENCHMARK(BM_Stage_TopPlaneFit)->Unit(benchmark::kMicrosecond);
 
@@ -142,10 +220,12 @@ void BM_Stage_NotchEdge(benchmark::State& state) {
   const Fixture& f = fixture();
   CoreFixture& c = core_fixture();
   EnvelopeBox<double> box = c.box;
+  const AllocationCounter allocs;
   for (auto _ : state) {
     c.core.fit_notch_edge(f.frame.color, box, HardwareNotchParams{}.side_clip_px);
     benchmark::DoNotOptimize(box.edge_v0);
   }
+  allocs.report(state);
 }
 BENCHMARK(BM_Stage_NotchEdge)->Unit(benchmark::kMicrosecond);
 
@@ -163,12 +243,9 @@ BENCHMARK(BM_Stage_Dimensions)->Unit(benchmark::kMicrosecond);
 
 // The frames that cost the pipeline most (more candidates, glare runs, a steep scan
 // band, a wide or a small line), each against the thesis chain on its own isolation.
-struct Scene {
-  const char* name;
-  CellScene scene;
-  CameraIntrinsicsd k;
-  Posed pose;
-  ColorSensorParams color;
+// The harder scenes' frames as tests/detect/test_sim_harder.cpp scores them (their shared
+// set-up: harder_scenes.hpp), and the gripper over a 10-stack line of test_sim_realistic.cpp.
+struct Scene : test::HarderScene {
   RgbdFrame frame;
   cv::Rect iso;
 };
@@ -176,31 +253,19 @@ struct Scene {
 std::vector<Scene>& scenes() {
   static std::vector<Scene> v = [] {
     std::vector<Scene> out;
-    const Posed base = CameraFile::default_world_T_camera();
-    const auto add = [&](const char* name) -> Scene& {
-      out.push_back({name, CellScene{}, CameraIntrinsicsd{}, base, ColorSensorParams{}, {}, {}});
-      return out.back();
-    };
+    for (const char* key : {"glare", "bright_belt", "tilt_roll"})
+      out.push_back({test::harder_scene(key), {}, {}});
     {
-      Scene& s = add("glare");
-      s.scene.glare.enabled = true;
-      s.scene.glare.center_xy = {0.64, 0.25};
-    }
-    add("bright_belt").scene.belt.albedo = {0.32, 0.33, 0.35};
-    {
-      Scene& s = add("tilt_roll");
-      s.pose.linear() = s.pose.linear() *
-                        Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                        Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    }
-    {
-      Scene& s = add("gripper_10_stacks_blur");
+      Scene s{{"gripper over the line, blur", "gripper_10_stacks_blur", CellScene{}, CameraIntrinsicsd{},
+               CameraFile::default_world_T_camera(), ColorSensorParams{}},
+              {},
+              {}};
       s.scene.line.stacks = 10;
       s.scene.clutter.push_back(gripper_occluder(s.scene.line, -0.12, 0.04));
       s.color.motion_blur = true;
+      out.push_back(s);
     }
-    add("camera_0.85m").pose.translation().z() = 0.85;
-    add("camera_1.30m").pose.translation().z() = 1.3;
+    for (const char* key : {"camera_0.85m", "camera_1.30m"}) out.push_back({test::harder_scene(key), {}, {}});
     for (Scene& s : out) {
       const RgbdRenderer r(s.k, s.pose, s.color, DepthSensorParams{});
       s.frame = r.render(s.scene, 0.0, 3);
@@ -238,22 +303,25 @@ void hardware(benchmark::State& state, const Scene& s) {
   HardwareNotchDetectord det(CameraModeld(s.k), s.pose, 0.001);
   NotchDetectiond out;
   det.detect(s.frame.color, s.frame.depth, out);
+  const AllocationCounter allocs;
   for (auto _ : state) {
     det.detect(s.frame.color, s.frame.depth, out);
     benchmark::DoNotOptimize(out.notches.data());
   }
+  allocs.report(state);
   state.counters["notches"] = double(out.notches.size());
 }
 
 const bool registered = [] {
   cv::setNumThreads(1);
   for (const Scene& s : scenes()) {
-    benchmark::RegisterBenchmark((std::string("BM_Thesis_FullRoiChain_") + s.name).c_str(),
-                                 [&s](benchmark::State& st) { thesis_chain(st, s.frame, s.iso); })
-        ->Unit(benchmark::kMicrosecond);
-    benchmark::RegisterBenchmark((std::string("BM_Stackpick_HardwareDetect_") + s.name).c_str(),
-                                 [&s](benchmark::State& st) { hardware(st, s); })
-        ->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_Thesis_FullRoiChain_" + s.key).c_str(), [&s](benchmark::State& st) {
+      thesis_chain(st, s.frame, s.iso);
+    })->Unit(benchmark::kMicrosecond);
+    benchmark::RegisterBenchmark(("BM_Stackpick_HardwareDetect_" + s.key).c_str(), [&s](
+                                                                                       benchmark::State& st) {
+      hardware(st, s);
+    })->Unit(benchmark::kMicrosecond);
   }
   return true;
 }();

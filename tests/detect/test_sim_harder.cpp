@@ -10,6 +10,7 @@
 #include <stackpick/geometry/so3.hpp>
 
 #include "catch.hpp"
+#include "harder_scenes.hpp"
 #include "sanitized.hpp"
 #include "sim_scoring.hpp"
 
@@ -19,66 +20,11 @@ using test::Score;
 
 TEST_CASE("harder scenes: distortion, height, tilt, dark fixed exposure, colours, bright belt, glare",
           "[detect][sim][accuracy]") {
-  struct Case {
-    std::string name;
-    bool met;  // the bar (>= 98 % found, no false notch, mean <= 0.5 mm) is asserted
-    CellScene scene;
-    CameraIntrinsicsd k;
-    Posed pose;
-    ColorSensorParams color;
+  struct Case : test::HarderScene {
+    bool met = true;  // the bar (>= 98 % found, no false notch, mean <= 0.5 mm) is asserted
   };
   std::vector<Case> cases;
-  const Posed base = CameraFile::default_world_T_camera();
-  auto add = [&](const std::string& name, bool met = true) -> Case& {
-    cases.push_back({name, met, CellScene{}, CameraIntrinsicsd{}, base, ColorSensorParams{}});
-    return cases.back();
-  };
-  {
-    Case& c = add("D455-like distortion");
-    c.k.model = DistortionModel::PlumbBob;
-    c.k.coeffs = {{-0.055, 0.065, 0.0005, 0.0008, -0.021}};
-  }
-  for (double h : {0.85, 1.3}) {
-    Case& c = add("camera at " + std::to_string(h).substr(0, 4) + " m");
-    c.pose.translation().z() = h;
-  }
-  {
-    Case& c = add("camera 5 cm across (x 0.85)");  // the notch band seen more obliquely
-    c.pose.translation().x() = 0.85;
-  }
-  {
-    Case& c = add("tilt 3 deg, roll 2 deg");
-    c.pose.linear() = c.pose.linear() *
-                      Eigen::AngleAxisd(0.052, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                      Eigen::AngleAxisd(0.035, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  }
-  {
-    Case& c = add("fixed exposure at 42 lux");
-    c.scene.lighting.illuminance_lux = 42;
-    c.color.exposure = ExposureMode::Fixed;
-  }
-  {
-    Case& c = add("manila envelopes");
-    c.scene.line.default_color = {0.45, 0.62, 0.75};
-  }
-  {
-    Case& c = add("blue envelopes");
-    c.scene.line.default_color = {0.62, 0.34, 0.16};
-  }
-  {
-    Case& c = add("mixed colours");
-    c.scene.line.stack_colors = {
-        {0.80, 0.82, 0.83}, {0.45, 0.62, 0.75}, {0.62, 0.34, 0.16}, {0.3, 0.7, 0.35}};
-  }
-  {
-    Case& c = add("bright belt");
-    c.scene.belt.albedo = {0.32, 0.33, 0.35};
-  }
-  {
-    Case& c = add("glare next to the notches");
-    c.scene.glare.enabled = true;
-    c.scene.glare.center_xy = {0.64, 0.25};
-  }
+  for (const test::HarderScene& h : test::harder_scenes()) cases.push_back({h});
   // The same bars whether the depth sensor shows the notches' faces or not at all.
   const ThinProtrusionDepth mode = GENERATE(ThinProtrusionDepth::Absent, ThinProtrusionDepth::Resolved);
   DepthSensorParams depth;

@@ -272,7 +272,8 @@ class DetectionCore {
    */
   bool top_mask_box(float hs, float ht, cv::Rect& r, double& area) {
     const float thr = 0.5f * (hs + ht);
-    mask_.setTo(0);
+    // Every interior cell is written; the one-cell frame stays zero from construction
+    // (findContours reads its input without changing it).
     for (int j = 0; j < gh_; ++j) {
       auto* m = mask_.ptr<std::uint8_t>(j + 1);
       for (int i = 0; i < gw_; ++i) {

@@ -29,39 +29,39 @@
 #include <atomic>
 #include <cerrno>
 extern "C" {
-void* __libc_malloc(std::size_t);                 // NOLINT(bugprone-reserved-identifier)
-void* __libc_calloc(std::size_t, std::size_t);    // NOLINT(bugprone-reserved-identifier)
-void* __libc_realloc(void*, std::size_t);         // NOLINT(bugprone-reserved-identifier)
-void* __libc_memalign(std::size_t, std::size_t);  // NOLINT(bugprone-reserved-identifier)
+void* __libc_malloc(std::size_t) noexcept;                 // NOLINT(bugprone-reserved-identifier)
+void* __libc_calloc(std::size_t, std::size_t) noexcept;    // NOLINT(bugprone-reserved-identifier)
+void* __libc_realloc(void*, std::size_t) noexcept;         // NOLINT(bugprone-reserved-identifier)
+void* __libc_memalign(std::size_t, std::size_t) noexcept;  // NOLINT(bugprone-reserved-identifier)
 }
 namespace {
 std::atomic<long> g_mallocs{0};
 }
 extern "C" {
-void* malloc(std::size_t n) {
+void* malloc(std::size_t n) noexcept {
   g_mallocs.fetch_add(1, std::memory_order_relaxed);
   return __libc_malloc(n);
 }
-void* calloc(std::size_t k, std::size_t n) {
+void* calloc(std::size_t k, std::size_t n) noexcept {
   g_mallocs.fetch_add(1, std::memory_order_relaxed);
   return __libc_calloc(k, n);
 }
-void* realloc(void* p, std::size_t n) {
+void* realloc(void* p, std::size_t n) noexcept {
   g_mallocs.fetch_add(1, std::memory_order_relaxed);
   return __libc_realloc(p, n);
 }
-int posix_memalign(void** out, std::size_t align, std::size_t n) {
+int posix_memalign(void** out, std::size_t align, std::size_t n) noexcept {
   g_mallocs.fetch_add(1, std::memory_order_relaxed);
   void* p = __libc_memalign(align, n);
   if (p == nullptr) return ENOMEM;
   *out = p;
   return 0;
 }
-void* aligned_alloc(std::size_t align, std::size_t n) {
+void* aligned_alloc(std::size_t align, std::size_t n) noexcept {
   g_mallocs.fetch_add(1, std::memory_order_relaxed);
   return __libc_memalign(align, n);
 }
-void* memalign(std::size_t align, std::size_t n) {
+void* memalign(std::size_t align, std::size_t n) noexcept {
   g_mallocs.fetch_add(1, std::memory_order_relaxed);
   return __libc_memalign(align, n);
 }

@@ -32,6 +32,7 @@
 
 #include "cell_config.hpp"
 #include "cell_setup.hpp"
+#include "pick_judging.hpp"
 #include "frame_perception.hpp"
 #include "physics_judge.hpp"
 #include "sim_camera.hpp"
@@ -192,9 +193,9 @@ class CellRun {
         note(judge_.flush(), state, t);
         std::string failure = judge(state, tcp, t, cur_);
         if (failure.empty() && cfg_.physics_verdict && have_attempt && traits(state).in_pick &&
-            !pending_.empty())
-          failure = pending_;
-        pending_.clear();
+            !book_.pending.empty())
+          failure = book_.pending;
+        book_.pending.clear();
         if (!failure.empty() && traits(state).in_pick) {
           robot.failed_command = started;
           cur_.failure = failure;
@@ -214,7 +215,9 @@ class CellRun {
       }
       const bool offer = window == 2 && t >= retry_at - 1e-12;
       robot.gripper_closed = gripper_.read().closed;
-      CycleOutputd out = cycle.step(CycleInputd{t, offer ? seen : PerceptionInputd{}, robot});
+      CycleInputd in{t, offer ? seen : PerceptionInputd{}, robot};
+      in.descent_time = sync_.duration;  // the executor's descent (prepare_command())
+      CycleOutputd out = cycle.step(in);
       // bookkeeping of the state that ended
       if (out.state != state) {
         if (have_attempt && state != CycleState::WaitingForStack)
@@ -235,7 +238,7 @@ class CellRun {
             }
             finish_attempt(cur_);
             have_attempt = false;
-            cur_open_ = false;
+            book_.open = false;
             if (result_.placed_so_far >= cfg_.stacks_per_box) break;
           }
         }
@@ -250,15 +253,15 @@ class CellRun {
         cur_.wait_for_stack = std::max(0.0, t - t_at_start);
         fill_perception_errors(cur_);
         judge_.new_attempt();
-        pending_.clear();
-        cur_open_ = true;
+        book_.pending.clear();
+        book_.open_pick();
         have_attempt = true;
         refusals = 0;
         no_stack_ = 0;
         track_ = cur_.index == 0;
       } else if (out.event == CycleEvent::Late) {
         have_attempt = false;  // abandoned before touching anything: re-planned, not a failed pick
-        cur_open_ = false;
+        book_.open = false;
         if (++late_in_row > 3) {
           result_.fault =
               "the hover move cannot reach the touchdown by t1 (four late hover moves in a row): raise "
@@ -318,7 +321,7 @@ class CellRun {
         drift_state_ = CycleState::Idle;
       }
       const bool new_command = out.command.id != started;
-      prepare_command(cfg_, out, cycle.intercept_plan(), judge_, exec_, new_command);
+      prepare_command(cfg_, out, cycle.intercept_plan(), judge_, exec_, new_command, ik_, js.q, sync_);
       ex = exec_.step(ExecutorInputd{t, js, gripper_.read()}, out);
       robot_->send(ex.command);
       gripper_.command(ex.gripper);
@@ -362,6 +365,7 @@ class CellRun {
                                                     [](const Attempt& a) { return a.success; }));
     result_.finished = result_.placed >= cfg_.stacks_per_box && result_.fault.empty();
     result_.sim_time = t;
+    result_.findings = std::move(book_.findings);
     return std::move(result_);
   }
 
@@ -413,41 +417,19 @@ class CellRun {
   }
 
   std::string judge(CycleState st, const Eigen::Vector3d& tcp, double t, Attempt& a) {
+    PickMeasures m{a.touchdown_gap, a.edge_into_line, a.deformation};
+    const std::string geometry =
+        judge_pick_geometry(cfg_, scene_.line, st, tcp, notch_y(t), closed_at_lift_, m);
+    a.touchdown_gap = m.touchdown_gap;
+    a.edge_into_line = m.edge_into_line;
+    a.deformation = m.deformation;
+    if (!geometry.empty()) return geometry;
     char buf[160];
-    if (st == CycleState::Descending) {  // touchdown at t1: behind the notch, on the protrusion only
-      a.touchdown_gap = (notch_y(t) - scene_.line.envelope_thickness / 2) - tcp.y();
-      a.edge_into_line = tcp.x() - line_near_x();
-      if (a.touchdown_gap < 0) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face",
-                      -1e3 * a.touchdown_gap);
-        return buf;
-      }
-      if (a.edge_into_line > cfg_.max_into_line) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw edge %.1f mm over the line (lands on envelopes)",
-                      1e3 * a.edge_into_line);
-        return buf;
-      }
-      if (a.edge_into_line < -(scene_.line.l_notch - cfg_.min_notch_overlap)) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw edge only %.1f mm into the protrusion",
-                      1e3 * (scene_.line.l_notch + a.edge_into_line));
-        return buf;
-      }
-    }
-    if (st == CycleState::Probing) {
-      a.deformation = tcp.y() - (notch_y(t) - scene_.line.envelope_thickness / 2);
-      if (a.deformation < cfg_.min_deformation || a.deformation > cfg_.max_deformation) {
-        std::snprintf(buf, sizeof buf, "notch probing: deformation %.1f mm outside [%.1f, %.1f] mm",
-                      1e3 * a.deformation, 1e3 * cfg_.min_deformation, 1e3 * cfg_.max_deformation);
-        return buf;
-      }
-    }
     if (in_gap(st) && std::abs(a.drift) > cfg_.max_drift) {
       std::snprintf(buf, sizeof buf, "stack slicing: jaw drifted %.2f mm against the belt (> %.2f mm) in %s",
                     1e3 * a.drift, 1e3 * cfg_.max_drift, st == CycleState::Slicing ? "the slice" : "the gap");
       return buf;
     }
-    if (st == CycleState::Lifting && !closed_at_lift_)
-      return "stack pickup: the gripper had not reached full force when the lift began";
     return {};
   }
 
@@ -456,12 +438,8 @@ class CellRun {
 
   /// Books a judge finding made while @p st ran.
   void note(const std::string& finding, CycleState st, double t) {
-    if (finding.empty()) return;
-    char buf[48];
-    std::snprintf(buf, sizeof buf, "t = %.3f s, %s: ", t, to_string(st));
-    result_.findings.push_back(buf + finding);
-    if (pending_.empty()) pending_ = finding;
-    if (cfg_.physics_verdict && cur_open_ && cur_.judge_failure.empty()) cur_.judge_failure = finding;
+    book_.note(finding, st, t, cfg_.physics_verdict);
+    if (book_.open && cur_.judge_failure.empty()) cur_.judge_failure = book_.verdict;
   }
 
   /// Joint speed and acceleration against the limits on every sample.
@@ -596,8 +574,9 @@ class CellRun {
   CycleState drift_state_ = CycleState::Idle;
   bool track_ = true;
   PhysicsJudge judge_;
-  std::string pending_;  // the judge's first finding during the running command
-  bool cur_open_ = false, closed_at_lift_ = false;
+  DescentSync sync_;  // the descent timing of the current hover chain (prepare_command())
+  FindingBook book_;  // the judge's findings, the running command's first, the open pick's verdict
+  bool closed_at_lift_ = false;
   int no_stack_ = 0;
   // the last three samples at least a control period apart, newest first (sample_limits)
   std::array<double, 3> grid_t_{};

@@ -18,6 +18,7 @@
 #include <stackpick/kinematics/ur_ik.hpp>
 #include <stackpick/pick/cycle.hpp>
 #include <stackpick/pick/synchronised_approach.hpp>
+#include <stackpick/planning/transfer.hpp>
 
 #include "cell_config.hpp"
 #include "physics_judge.hpp"
@@ -151,19 +152,54 @@ inline Eigen::Matrix<double, 6, 1> start_joints(const stackpick::UrInverseKinema
 }
 
 /// The belt-synchronised descent (pick/synchronised_approach.hpp) from the cycle's
-/// fixed-point one: the hover point moves v̂·t_down upstream, so the line hover →
-/// touchdown, timed to end at t1, travels along the belt with the notch.
-inline void synchronise_descent(stackpick::CycleOutputd& out, const stackpick::InterceptPland& plan) {
+/// fixed-point one: the hover point moves v̂·@p duration upstream, so the line hover →
+/// touchdown, timed to end at t1, travels along the belt with the notch. @p duration (s)
+/// is the descent as the executor flies it (executed_descent_time(); ≤ 0: the plan's t_down).
+inline void synchronise_descent(stackpick::CycleOutputd& out, const stackpick::InterceptPland& plan,
+                                double duration = 0) {
   using namespace stackpick;
   if (out.chain.count < 2 || out.chain.moves[0].state != CycleState::MovingToHover ||
       out.chain.moves[1].state != CycleState::Descending || plan.status != InterceptStatus::Ok)
     return;
-  const Eigen::Vector3d shift = plan.belt_speed * plan.down_move.duration * plan.world_R_A.col(1);
+  const double T = duration > 0 ? duration : plan.down_move.duration;
+  const Eigen::Vector3d shift = plan.belt_speed * T * plan.world_R_A.col(1);
   out.chain.moves[0].goal.translation() -= shift;
   if (out.command.type != CommandType::MoveLinear || out.command.chain_id != out.chain.id) return;
   if (out.state == CycleState::MovingToHover) out.command.move.end.translation() -= shift;
   if (out.state == CycleState::Descending) out.command.move.start.translation() -= shift;
 }
+
+/**
+ * s, how long the executor takes for the descent line @p hover → @p touchdown commanded
+ * over @p planned s: it stretches an exact line until every joint speed and acceleration
+ * is within its limit (planning/transfer.hpp, TransferTiming::Duration), which near the
+ * ends of the reach takes longer than the plan's t_down. The descent then starts that
+ * much before t1 − t_down, and the synchronised hover point must be v̂ times this
+ * duration upstream, or the jaw starts the descent ahead of the notch by v̂·(excess).
+ * The hover joints are the IK solution nearest @p q_seed; @p planned when none.
+ */
+inline double executed_descent_time(const stackpick::UrInverseKinematics<double>& ik,
+                                    const stackpick::ExecutorParamsd& ep,
+                                    const Eigen::Matrix<double, 6, 1>& q_seed, const stackpick::Posed& hover,
+                                    const stackpick::Posed& touchdown, double planned) {
+  using namespace stackpick;
+  TransferParamsd tp = ep.transfer;
+  tp.sample_period = ep.control_period;
+  tp.obstacle_check = nullptr;
+  tp.joint_space_first = false;
+  tp.allow_joint_fallback = false;
+  const auto qh = ik.nearest(hover, q_seed);
+  if (!qh) return planned;
+  const TransferPland plan = plan_transfer(ik, *qh, touchdown, planned, TransferTiming::Duration, tp);
+  return plan.ok() ? std::max(planned, plan.duration) : planned;
+}
+
+/// The descent duration the synchronised hover point was computed with, per chain
+/// (prepare_command() computes it once, when the hover command is new).
+struct DescentSync {
+  std::uint32_t chain_id = 0;  ///< the cycle's chain (MotionChain::id) it belongs to
+  double duration = 0;         ///< s, the descent as the executor flies it
+};
 
 /// The fixed jaw's plate goes between the low wall (or the last placed stack) and the new
 /// stack: the cycle's place poses put the gripping face at Figure 5.3's a = filled
@@ -188,20 +224,41 @@ inline void place_behind_jaw(stackpick::CycleOutputd& out, double jaw_thickness)
 
 /**
  * What the cell does to a cycle output before the executor steps on it: the
- * belt-synchronised descent (Config::descent), the fixed jaw's plate behind its face, and,
- * for a new command with Config::collision_aware, the judge's planning check of the
- * command's phase on the executor (it repairs or refuses a move whose path meets the cell).
+ * belt-synchronised descent (Config::descent, shifted by the descent's executed duration,
+ * executed_descent_time()), the fixed jaw's plate behind its face, and, for a new command
+ * with Config::collision_aware, the judge's planning check of the command's phase on the
+ * executor (it repairs or refuses a move whose path meets the cell).
  * @param[in]     cfg         the cell
  * @param[in,out] out         the cycle's output of this step
  * @param[in]     plan        the cycle's intercept plan (PickCycle::intercept_plan())
  * @param[in]     judge       the physics judge whose world is the cell now
  * @param[in,out] exec        the executor about to step on @p out
  * @param[in]     new_command @p out carries a command the executor has not seen
+ * @param[in]     ik          the arm's IK (the executor's)
+ * @param[in]     q           rad, the arm's joints now
+ * @param[in,out] sync        the descent timing of the current chain (kept between calls)
  */
 inline void prepare_command(const Config& cfg, stackpick::CycleOutputd& out,
                             const stackpick::InterceptPland& plan, const PhysicsJudge& judge,
-                            stackpick::MotionExecutord& exec, bool new_command) {
-  if (cfg.descent == stackpick::DescentMode::BeltSynchronised) synchronise_descent(out, plan);
+                            stackpick::MotionExecutord& exec, bool new_command,
+                            const stackpick::UrInverseKinematics<double>& ik,
+                            const Eigen::Matrix<double, 6, 1>& q, DescentSync& sync) {
+  using namespace stackpick;
+  if (cfg.descent == DescentMode::BeltSynchronised) {
+    if (new_command && out.state == CycleState::MovingToHover && out.chain.count >= 2 &&
+        plan.status == InterceptStatus::Ok) {
+      // two rounds: the shifted hover point changes the line a little
+      double T = plan.down_move.duration;
+      for (int k = 0; k < 2; ++k) {
+        Posed hover = plan.down_move.start;
+        hover.translation() -= plan.belt_speed * T * plan.world_R_A.col(1);
+        T = executed_descent_time(ik, exec.params(), q, hover, plan.down_move.end, plan.down_move.duration);
+      }
+      sync.chain_id = out.chain.id;
+      sync.duration = T;
+    }
+    synchronise_descent(out, plan, sync.chain_id == out.chain.id ? sync.duration : 0.0);
+  }
   place_behind_jaw(out, judge.gripper().jaw_thickness);
   if (new_command && cfg.collision_aware) exec.set_obstacle_check(judge.planning_check(out.state));
 }

@@ -248,7 +248,12 @@ class PhysicsJudge {
     com_n_ = 0;
     notch_contact_ = false;
     grip_reported_ = false;
+    attempt_notch_clearance_ = std::numeric_limits<double>::infinity();
   }
+
+  /// m, the smallest jaw–notch-plate distance on the samples before the probe since the
+  /// last new_attempt() (≤ 0: contact; infinity: none sampled).
+  double attempt_notch_clearance() const { return attempt_notch_clearance_; }
 
   const JudgeStats& stats() const { return stats_; }
   /// The gripper's geometry.
@@ -317,6 +322,7 @@ class PhysicsJudge {
       for (stackpick::ToolPart jaw : {stackpick::ToolPart::FixedJaw, stackpick::ToolPart::MovingJaw}) {
         const stackpick::CollisionPair p{stackpick::body_index(jaw), o, false};
         const double d = c.pair_distance(bodies, p, t).distance;
+        attempt_notch_clearance_ = std::min(attempt_notch_clearance_, d);
         if (d < stats_.min_notch_clearance) {
           stats_.min_notch_clearance = d;
           stats_.min_notch_time = t;
@@ -371,6 +377,7 @@ class PhysicsJudge {
   std::array<std::optional<stackpick::CheckerObstacleCheck<double>>, kJudgePhases> checks_;
   std::vector<int> notch_obstacles_, target_;
   double held_thickness_ = 0.155;
+  double attempt_notch_clearance_ = std::numeric_limits<double>::infinity();
   std::vector<JointVector> q_;
   std::vector<double> t_;
   JudgePhase phase_ = JudgePhase::Free;

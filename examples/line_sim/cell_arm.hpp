@@ -25,6 +25,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <map>
 #include <optional>
 #include <random>
 #include <string>
@@ -39,10 +40,12 @@
 #include <stackpick/line/line_arm.hpp>
 #include <stackpick/pick/cycle.hpp>
 #include <stackpick/pick/synchronised_approach.hpp>
+#include <stackpick/planning/blended_transfer.hpp>
 
 #include "../cell_sim/cell_config.hpp"
 #include "../cell_sim/cell_setup.hpp"
 #include "../cell_sim/physics_judge.hpp"
+#include "../cell_sim/pick_judging.hpp"
 
 namespace linesim {
 
@@ -74,10 +77,22 @@ struct CellArmParams {
   /// and after picks far from the cell's touchdown they arrive wound), the arm moves back
   /// to the start joints first (a synchronised joint move at the joint limits).
   bool rehome = true;
+  /// The executor's joint-space moves go to the IK solution nearest the start joints
+  /// (TransferParams::use_branch_reference): the arm comes back to P_start in its start
+  /// configuration whatever it picked, and the rehome move is not needed.
+  bool keep_branch = true;
+  /// The lead of each touchdown is at least the one the executor's plan of the hover
+  /// sequence needs (CellArm::planned_lead()): no hover move is late for want of lead.
+  bool planned_lead = true;
   ProbeEnd probe_end = ProbeEnd::Fixed;  ///< how the probe ends
   bool grasp_on_closed = false;          ///< the grasp ends when the gripper reports closed
   PerceptionErrors perception;           ///< error model of the line arms' perception
-  int stacks_per_box = 5;                ///< a new box after this many stacks
+  /// The intercept's standoff covers this many 1-σ of the predicted notch position
+  /// (InterceptParams::clearance_sigmas; 2: one-sided 97.7 % of the reported error).
+  double clearance_sigmas = 2.0;
+  /// The standoff covers the descent's lead over the belt (InterceptParams::descent_lead).
+  bool descent_lead = true;
+  int stacks_per_box = 5;  ///< a new box after this many stacks
 };
 
 /// One pick of a full-fidelity arm.
@@ -91,6 +106,10 @@ struct CellPick {
   double plan_time = 0, touchdown_time = 0, picked_time = 0, place_start = 0, placed_time = 0, free_time = 0;
   std::array<double, kCycleStateCount> state_time{};  ///< s per CycleState
   double deformation = 0;                             ///< m, at the end of the probe (truth)
+  /// m, the smallest jaw–notch-plate distance before the probe (the physics judge's)
+  double notch_clearance = std::numeric_limits<double>::infinity();
+  double notch_error = 0;  ///< m, the drawn perception error of the notch along the belt (seen − true)
+  double speed_error = 0;  ///< relative, the drawn belt speed error (seen / true − 1)
 };
 
 /// A LineArm that runs the cell's loop (see the file comment).
@@ -113,9 +132,10 @@ class CellArm : public LineArm {
         params_(cycle_params(p)),
         judge_(ik_.chain(), cellsim::gripper_geometry(p.cfg), params_.box) {
     validate(p_.timing);
+    book_.max_kept = 200;
     q_home_ = cellsim::start_joints(ik_, params_);
     robot_.emplace(q_home_);
-    exec_.emplace(ik_, cellsim::executor_params(p.cfg, cellsim::Timing::Fast));
+    exec_.emplace(ik_, executor_params());
     ex_.robot.tool = ik_.chain().forward(q_home_);
     gripper_.open_time = p.cfg.gripper_open_time;
     scene_.belt.speed = speed_;
@@ -128,8 +148,25 @@ class CellArm : public LineArm {
   const WorkArea& work_area() const noexcept override { return area_; }
   double free_time() const noexcept override { return free_; }
   double lead_time(double touchdown_position) const noexcept override {
-    return p_.timing.lead_time + p_.timing.extra_at(touchdown_position - area_.arm_position).approach_extra +
-           p_.lead_margin;
+    const double u = touchdown_position - area_.arm_position;
+    const double timed = p_.timing.lead_time + p_.timing.extra_at(u).approach_extra;
+    return std::max(timed, p_.planned_lead ? planned_lead(u) : 0.0) + p_.lead_margin;
+  }
+
+  /**
+   * s, the lead a touchdown at @p u (m, from the arm's base) needs, as the executor plans
+   * it: the blended sequence P_start → synchronised hover point → touchdown from the start
+   * joints (the arm plans at rest there: CellArmParams::keep_branch), its descent as
+   * executed (cellsim::executed_descent_time()). The executor starts that sequence at
+   * t1 − its duration, so a shorter lead is late. Planned on a 5 mm grid (cached), the
+   * larger of the two points around @p u; 0 when it cannot be planned (the timed model's
+   * lead then decides).
+   */
+  double planned_lead(double u) const noexcept {
+    // the larger of the two grid points around u: near the ends of the reach the lead
+    // grows by tens of ms per 5 mm
+    const long k0 = static_cast<long>(std::floor(u / 0.005));
+    return std::max(grid_lead(k0), grid_lead(k0 + 1));
   }
   double expected_cycle_time(double touchdown_position) const noexcept override {
     const MoveTimeSample e = p_.timing.extra_at(touchdown_position - area_.arm_position);
@@ -156,7 +193,8 @@ class CellArm : public LineArm {
         break;
       }
     }
-    pick_open_ = false;
+    book_.open = false;
+    pick.notch_clearance = judge_.attempt_notch_clearance();
     const double back = t_;  // at P_start
     if (!fault_.empty()) {
       // a move outside the pick failed (the recovery lift out of reach): the cycle cannot
@@ -190,9 +228,9 @@ class CellArm : public LineArm {
     return c;
   }
 
-  const std::vector<CellPick>& picks() const noexcept { return picks_; }              ///< every pick so far
-  const cellsim::JudgeStats& judge_stats() const noexcept { return judge_.stats(); }  ///< the physics judge
-  const std::vector<std::string>& findings() const noexcept { return findings_; }     ///< its findings
+  const std::vector<CellPick>& picks() const noexcept { return picks_; }                ///< every pick so far
+  const cellsim::JudgeStats& judge_stats() const noexcept { return judge_.stats(); }    ///< the physics judge
+  const std::vector<std::string>& findings() const noexcept { return book_.findings; }  ///< its findings
   long steps() const noexcept { return steps_; }  ///< loop iterations so far
   int rehomes() const noexcept {
     return rehomes_;
@@ -204,48 +242,120 @@ class CellArm : public LineArm {
  private:
   enum class Outcome { Done, Late, Failed };
 
-  /// The move back to the start joints (CellArmParams::rehome): synchronised trapezoid at
-  /// the joint speed limits and Config::fast_joint_acceleration, sampled at the servo rate,
-  /// judged as a free-space move; the executor then starts again from the measured joints.
+  /// The move back to the start joints (CellArmParams::rehome), through the executor: a
+  /// movej to P_start given as the start joints (set_branch_reference()), planned with the
+  /// cell's obstacle check of a free-space move (Config::collision_aware: repaired or
+  /// refused like any transfer), sampled and judged like any other move. A move that no
+  /// repair clears is not made (an arm fault). The executor then starts again from the
+  /// measured joints.
   void rehome(bool always = false) {
     const JointVector q_a = robot_->read().q;
-    const JointVector dq = q_home_ - q_a;
-    if (!always && dq.cwiseAbs().maxCoeff() <= 0.5) return;
-    const auto& vmax = ik_.chain().limits().max_velocity;
-    const double acc = p_.cfg.fast_joint_acceleration;
-    double T = 0;
-    for (int i = 0; i < 6; ++i) {  // the slowest joint's trapezoid (or triangle) sets the time
-      const double d = std::abs(dq(i)), v = vmax(i);
-      T = std::max(T, d > v * v / acc ? d / v + v / acc : 2 * std::sqrt(d / acc));
-    }
-    // a normalised profile: accelerate for a quarter of T, cruise, decelerate for a
-    // quarter; with T = 4/3 of the slowest joint's minimum time no joint exceeds its speed
-    // limit or 3/4 of the acceleration limit
-    T *= 4.0 / 3.0;
-    const double ta = T / 4, vn = 1.0 / (T - ta);
-    auto s2 = [&](double tau) {
-      if (tau <= ta) return 0.5 * vn / ta * tau * tau;
-      if (tau >= T - ta) return 1.0 - 0.5 * vn / ta * (T - tau) * (T - tau);
-      return vn * (tau - ta / 2);
-    };
-    const double dt = 1.0 / p_.cfg.servo_rate, t0 = t_;
-    for (double tau = dt; tau < T + dt / 2; tau += dt) {
-      JointCommandd c;
-      c.time = t0 + std::min(tau, T);
-      c.q = q_a + s2(std::min(tau, T)) * dq;
-      c.hold = false;
-      robot_->send(c);
-      t_ = c.time;
+    if (!always && (q_home_ - q_a).cwiseAbs().maxCoeff() <= 0.5) return;
+    exec_.emplace(ik_, executor_params());
+    exec_->set_branch_reference(&q_home_);
+    if (p_.cfg.collision_aware) exec_->set_obstacle_check(judge_.planning_check(CycleState::MovingToStart));
+    CycleOutputd o;
+    o.state = CycleState::MovingToStart;
+    o.chain.id = 1;
+    o.chain.count = 1;
+    o.chain.moves[0].state = CycleState::MovingToStart;
+    o.chain.moves[0].kind = MotionKind::Transfer;
+    o.chain.moves[0].goal = params_.start_pose;
+    o.chain.moves[0].duration = params_.min_move_time;
+    o.command.id = 1;
+    o.command.type = CommandType::MoveLinear;
+    o.command.motion = MotionKind::Transfer;
+    o.command.move.start = ik_.chain().forward(q_a);
+    o.command.move.end = params_.start_pose;
+    o.command.move.duration = params_.min_move_time;
+    o.command.chain_id = 1;
+    o.command.chain_index = 0;
+    bool done = false;
+    for (long k = 0; k < 200000 && !done; ++k) {
+      ++steps_;
       robot_->advance(t_);
-      note(judge_.sample(t_, robot_->read().q, CycleState::WaitingForStack), CycleState::WaitingForStack, t_);
+      const JointStated js = robot_->read();
+      note(judge_.sample(t_, js.q, CycleState::WaitingForStack), CycleState::WaitingForStack, t_);
+      const ExecutorOutputd e = exec_->step(ExecutorInputd{t_, js, gripper_.read()}, o);
+      robot_->send(e.command);
+      if (e.robot.failed_command == 1) {
+        faults_.push_back(std::string("rehome: ") + to_string(e.failure));
+        break;
+      }
+      done = e.robot.completed_command == 1;
+      t_ = e.next_time > t_ ? e.next_time : t_ + exec_->params().control_period;
     }
     note(judge_.flush(), CycleState::WaitingForStack, t_);
     ++rehomes_;
-    exec_.emplace(ik_, cellsim::executor_params(p_.cfg, cellsim::Timing::Fast));
+    exec_.emplace(ik_, executor_params());
     ex_ = ExecutorOutputd{};
     ex_.robot.tool = ik_.chain().forward(robot_->read().q);
     ex_.robot.completed_command = started_;
     judged_ = started_;
+  }
+
+  double grid_lead(long key) const noexcept {
+    if (const auto it = lead_cache_.find(key); it != lead_cache_.end()) return it->second;
+    double lead = 0;
+    try {
+      lead = plan_lead(static_cast<double>(key) * 0.005);
+    } catch (...) {
+      lead = 0;  // a planner refusal: no prediction
+    }
+    lead_cache_.emplace(key, lead);
+    return lead;
+  }
+
+  double plan_lead(double u) const {
+    // the notch at u at t1 = 10 s, seen at 0 (a lead long enough for any hover move)
+    const double T_lead = 10.0;
+    NotchObservationd obs;
+    obs.position = Eigen::Vector3d(notch_x(), u - speed_ * T_lead, scene_.line.envelope_height);
+    obs.time = 0;
+    obs.position_std = p_.perception.reported_std;
+    ConveyorEstimated conv;
+    conv.velocity = Eigen::Vector3d(0, speed_, 0);
+    conv.velocity_std = p_.perception.speed_rel_std * speed_;
+    InterceptParamsd ip = params_.intercept;
+    ip.lead_time = T_lead;
+    const InterceptPland plan =
+        plan_intercept(obs, conv, 0.0, ik_.chain().forward(q_home_), ip, params_.envelope);
+    if (plan.status != InterceptStatus::Ok) return 0;
+    const ExecutorParamsd ep = executor_params();
+    double T = plan.down_move.duration;
+    Posed hover = plan.down_move.start;
+    for (int k = 0; k < 2; ++k) {
+      hover = plan.down_move.start;
+      if (p_.cfg.descent == DescentMode::BeltSynchronised)
+        hover.translation() -= plan.belt_speed * T * plan.world_R_A.col(1);
+      T = cellsim::executed_descent_time(ik_, ep, q_home_, hover, plan.down_move.end,
+                                         plan.down_move.duration);
+    }
+    TransferParamsd tp = ep.transfer;
+    tp.sample_period = ep.control_period;
+    tp.use_branch_reference = p_.keep_branch;
+    tp.branch_reference = q_home_;
+    // the executor's check of the sequence (a blend that meets the cell is dropped: the
+    // steps stop at the hover point, which takes longer)
+    if (p_.cfg.collision_aware) tp.obstacle_check = judge_.planning_check(CycleState::MovingToHover);
+    std::vector<TransferStepd> steps(2);
+    steps[0].goal = hover;
+    steps[0].duration = plan.hover_move.duration;
+    steps[0].timing = ep.timing;
+    steps[0].joint_space_first = ep.joint_space_transfers;
+    steps[0].blend_radius = ep.blend ? params_.hover_blend_radius : 0.0;
+    steps[1].goal = plan.down_move.end;
+    steps[1].duration = plan.down_move.duration;
+    steps[1].timing = TransferTiming::Duration;
+    steps[1].allow_joint_fallback = false;
+    const BlendedTransferPland b = plan_blended_transfer(ik_, q_home_, steps, tp);
+    return b.ok() ? b.duration : 0.0;
+  }
+
+  /// The cell's executor (joint-limit table).
+  ExecutorParamsd executor_params() const {
+    ExecutorParamsd e = cellsim::executor_params(p_.cfg, cellsim::Timing::Fast);
+    return e;
   }
 
   // ---------------------------------------------------------------------------
@@ -256,6 +366,8 @@ class CellArm : public LineArm {
     p.max_consecutive_failures = 1000000;
     p.probe_end = a.probe_end;
     p.grasp_on_closed = a.grasp_on_closed;
+    p.intercept.clearance_sigmas = a.clearance_sigmas;
+    p.intercept.descent_lead = a.descent_lead;
     return p;
   }
 
@@ -288,9 +400,8 @@ class CellArm : public LineArm {
     scene_.line.variation_seed = rng_();
     judge_.set_world(scene_, camera_pose(), true_filled_, 0, truth_thickness());
     judge_.new_attempt();
-    pending_.clear();
-    judge_failure_.clear();
-    pick_open_ = true;
+    book_.pending.clear();
+    book_.open_pick();
     contact_.set_face(notch_y(t) - L.envelope_thickness / 2, t, speed_);
   }
 
@@ -314,12 +425,14 @@ class CellArm : public LineArm {
     const auto& e = p_.perception;
     PerceptionInputd in;
     NotchObservationd obs;
-    obs.position = Eigen::Vector3d(notch_x() + e.notch_std * n(rng_), notch_y(t) + e.notch_std * n(rng_),
-                                   scene_.line.envelope_height);
+    const double ex = e.notch_std * n(rng_), ey = e.notch_std * n(rng_);
+    obs.position = Eigen::Vector3d(notch_x() + ex, notch_y(t) + ey, scene_.line.envelope_height);
+    seen_notch_error_ = ey;
     obs.time = t;
     obs.position_std = e.reported_std;
     ConveyorEstimated conv;
-    conv.velocity = Eigen::Vector3d(0, speed_ * (1 + e.speed_rel_std * n(rng_)), 0);
+    seen_speed_error_ = e.speed_rel_std * n(rng_);
+    conv.velocity = Eigen::Vector3d(0, speed_ * (1 + seen_speed_error_), 0);
     conv.velocity_std = e.speed_rel_std * speed_;
     in.notch = obs;
     in.conveyor = conv;
@@ -331,6 +444,8 @@ class CellArm : public LineArm {
   Outcome run_pick(double tp, double lead, CellPick& pick) {
     t_ = std::max(t_, tp);
     const PerceptionInputd seen = perceive(t_);
+    pick.notch_error = seen_notch_error_;
+    pick.speed_error = seen_speed_error_;
     t_state_ = t_;
     bool offered = false;
     Outcome outcome = Outcome::Failed;
@@ -372,7 +487,7 @@ class CellArm : public LineArm {
     }
     if (!fault_.empty() && pick.failure.empty()) pick.failure = fault_;
     if (outcome == Outcome::Late) return Outcome::Late;
-    if (pick.failure.empty() && !judge_failure_.empty()) pick.failure = judge_failure_;
+    if (pick.failure.empty() && !book_.verdict.empty()) pick.failure = book_.verdict;
     pick.success = pick.failure.empty() && pick.placed_time > 0;
     if (!pick.success && pick.failure.empty()) pick.failure = "not placed";
     return pick.success ? Outcome::Done : Outcome::Failed;
@@ -392,9 +507,9 @@ class CellArm : public LineArm {
       judged_ = started_;
       note(judge_.flush(), state_, t_);
       std::string failure = pick ? judge(state_, tcp, *pick) : std::string();
-      if (failure.empty() && p_.cfg.physics_verdict && traits(state_).in_pick && !pending_.empty())
-        failure = pending_;
-      pending_.clear();
+      if (failure.empty() && p_.cfg.physics_verdict && traits(state_).in_pick && !book_.pending.empty())
+        failure = book_.pending;
+      book_.pending.clear();
       if (!failure.empty() && traits(state_).in_pick) {
         robot.failed_command = started_;
         if (pick && pick->failure.empty()) pick->failure = failure;
@@ -403,8 +518,9 @@ class CellArm : public LineArm {
     if (ex_.failure != ExecutionFailure::None && ex_.robot.failed_command == started_ &&
         judged_ != started_) {
       judged_ = started_;
-      const std::string why =
-          std::string("motion: ") + to_string(ex_.failure) + " in state " + to_string(state_);
+      std::string why = std::string("motion: ") + to_string(ex_.failure) + " in state " + to_string(state_);
+      if (ex_.failure == ExecutionFailure::Collision && !exec_->leg_plans().empty())
+        why += " (" + exec_->leg_plans().back().clearance.closest_pair + ", no repair clears it)";
       if (!traits(state_).in_pick) fault_ = why;  // the cycle cannot recover outside a pick
       if (pick && pick->failure.empty()) pick->failure = why;
     }
@@ -412,6 +528,7 @@ class CellArm : public LineArm {
     robot.probe_deformation = contact_.deformation(t_, tcp);
     CycleInputd in{t_, perception, robot};
     in.lead_time = lead;
+    in.descent_time = sync_.duration;
     CycleOutputd out = cycle_->step(in);
     if (out.state != state_) {
       if (pick) pick->state_time[static_cast<std::size_t>(state_)] += t_ - t_state_;
@@ -424,7 +541,17 @@ class CellArm : public LineArm {
       std::uniform_real_distribution<double> u(p_.cfg.gripper_close_min, p_.cfg.gripper_close_max);
       gripper_.close_time = u(rng_);
     }
-    cellsim::prepare_command(p_.cfg, out, cycle_->intercept_plan(), judge_, *exec_, new_command);
+    cellsim::prepare_command(p_.cfg, out, cycle_->intercept_plan(), judge_, *exec_, new_command, ik_, js.q,
+                             sync_);
+    if (new_command) {
+      // P_start and the hover poses as joints of the start configuration's branch
+      bool home = false;
+      for (int k = 0; k < out.chain.count; ++k) {
+        const CycleState st = out.chain.moves[static_cast<std::size_t>(k)].state;
+        home = home || st == CycleState::MovingToStart || st == CycleState::MovingToHover;
+      }
+      exec_->set_branch_reference(p_.keep_branch && home ? &q_home_ : nullptr);
+    }
     const std::uint32_t prev_completed = ex_.robot.completed_command, prev_failed = ex_.robot.failed_command;
     ex_ = exec_->step(ExecutorInputd{t_, js, gripper_.read()}, out);
     robot_->send(ex_.command);
@@ -438,51 +565,20 @@ class CellArm : public LineArm {
     return out;
   }
 
-  /// The geometric judge of cell_run.hpp (docs/cell-sim.md "Judging a pick") for the
-  /// command of @p st that just completed, from the true notch.
+  /// The geometric judge (cellsim::judge_pick_geometry(), as the cell's) of the command of
+  /// @p st that just completed, from the true notch.
   std::string judge(CycleState st, const Eigen::Vector3d& tcp, CellPick& pick) {
-    const auto& c = p_.cfg;
-    char buf[160];
-    if (st == CycleState::Descending) {
-      const double gap = (notch_y(t_) - scene_.line.envelope_thickness / 2) - tcp.y();
-      const double into = tcp.x() - line_near_x();
-      if (gap < 0) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw came down %.1f mm past the notch's rear face",
-                      -1e3 * gap);
-        return buf;
-      }
-      if (into > c.max_into_line) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw edge %.1f mm over the line (lands on envelopes)",
-                      1e3 * into);
-        return buf;
-      }
-      if (into < -(scene_.line.l_notch - c.min_notch_overlap)) {
-        std::snprintf(buf, sizeof buf, "notch probing: jaw edge only %.1f mm into the protrusion",
-                      1e3 * (scene_.line.l_notch + into));
-        return buf;
-      }
-    }
-    if (st == CycleState::Probing) {
-      pick.deformation = tcp.y() - (notch_y(t_) - scene_.line.envelope_thickness / 2);
-      if (pick.deformation < c.min_deformation || pick.deformation > c.max_deformation) {
-        std::snprintf(buf, sizeof buf, "notch probing: deformation %.1f mm outside [%.1f, %.1f] mm",
-                      1e3 * pick.deformation, 1e3 * c.min_deformation, 1e3 * c.max_deformation);
-        return buf;
-      }
-    }
-    if (st == CycleState::Lifting && !closed_at_lift_)
-      return "stack pickup: the gripper had not reached full force when the lift began";
-    return {};
+    cellsim::PickMeasures m;
+    m.deformation = pick.deformation;
+    const std::string f =
+        cellsim::judge_pick_geometry(p_.cfg, scene_.line, st, tcp, notch_y(t_), closed_at_lift_, m);
+    pick.deformation = m.deformation;
+    return f;
   }
 
+  /// Books a physics judge finding (cellsim::FindingBook, as the cell's).
   void note(const std::string& finding, CycleState st, double t) {
-    if (finding.empty()) return;
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "arm %d, t = %.3f s, %s: ", index_, t, to_string(st));
-    if (findings_.size() < 200) findings_.push_back(buf + finding);
-    if (pending_.empty()) pending_ = finding;
-    // a collision or a slip fails the pick even after the release (CellRun::finish_attempt)
-    if (p_.cfg.physics_verdict && pick_open_ && judge_failure_.empty()) judge_failure_ = finding;
+    book_.note(finding, st, t, p_.cfg.physics_verdict, "arm " + std::to_string(index_) + ", ");
   }
 
   CellArmParams p_;
@@ -504,14 +600,19 @@ class CellArm : public LineArm {
   CycleState state_ = CycleState::Idle;
   std::uint32_t started_ = 0, judged_ = 0;
   double t_ = 0, t_state_ = 0, free_ = 0, true_filled_ = 0;
+  double seen_notch_error_ = 0, seen_speed_error_ = 0;
   int in_box_ = 0;
-  bool closed_at_lift_ = false, pick_open_ = false;
-  std::string pending_, judge_failure_, fault_;
-  std::vector<std::string> findings_, faults_;
+  bool closed_at_lift_ = false;
+  std::string fault_;
+  cellsim::FindingBook
+      book_;  // the judge's findings (at most 200 listed), the command's first, the pick's verdict
+  std::vector<std::string> faults_;
   std::vector<CellPick> picks_;
   long steps_ = 0;
   int rehomes_ = 0;
   JointVector q_home_ = JointVector::Zero();
+  cellsim::DescentSync sync_;
+  mutable std::map<long, double> lead_cache_;  // planned_lead() per 5 mm of u
 };
 
 }  // namespace linesim

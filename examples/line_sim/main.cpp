@@ -253,6 +253,7 @@ struct FullStats {
   int collisions = 0, notch_contacts = 0;
   double min_clearance = std::numeric_limits<double>::infinity(),
          grip_margin = std::numeric_limits<double>::infinity();
+  double min_notch_clearance = std::numeric_limits<double>::infinity();
   std::vector<std::string> failures;  // the first few, with the arm
   std::vector<std::string> findings;  // the physics judge's first few
   std::vector<std::string> lates;     // the first few re-planned picks
@@ -282,6 +283,7 @@ struct FullStats {
     collisions += j.collisions;
     notch_contacts += j.notch_contacts;
     min_clearance = std::min(min_clearance, j.min_clearance);
+    min_notch_clearance = std::min(min_notch_clearance, j.min_notch_clearance);  // before the probe
     grip_margin = std::min(grip_margin, j.grip_margin);
     for (const auto& f : a.findings())
       if (findings.size() < 12) findings.push_back(f);
@@ -533,18 +535,20 @@ std::string calibration_markdown(const Calibration& c) {
 }
 
 json full_json(const FullStats& s) {
-  return {{"servo_steps", s.steps},
-          {"picks", s.picks},
-          {"failed_picks", s.failed},
-          {"late_hover_moves", s.late},
-          {"judge_collisions", s.collisions},
-          {"judge_notch_contacts", s.notch_contacts},
-          {"judge_min_clearance_m", std::isfinite(s.min_clearance) ? s.min_clearance : -1.0},
-          {"judge_grip_margin", std::isfinite(s.grip_margin) ? s.grip_margin : -1.0},
-          {"failures", s.failures},
-          {"findings", s.findings},
-          {"arm_faults", s.faults},
-          {"rehomes", s.rehomes}};
+  json j = {{"servo_steps", s.steps},
+            {"picks", s.picks},
+            {"failed_picks", s.failed},
+            {"late_hover_moves", s.late},
+            {"judge_collisions", s.collisions},
+            {"judge_notch_contacts", s.notch_contacts},
+            {"judge_min_clearance_m", std::isfinite(s.min_clearance) ? s.min_clearance : -1.0},
+            {"judge_grip_margin", std::isfinite(s.grip_margin) ? s.grip_margin : -1.0},
+            {"failures", s.failures},
+            {"findings", s.findings},
+            {"arm_faults", s.faults},
+            {"rehomes", s.rehomes}};
+  j["judge_min_notch_clearance_m"] = std::isfinite(s.min_notch_clearance) ? s.min_notch_clearance : -1.0;
+  return j;
 }
 
 std::string full_markdown(const FullStats& s) {
@@ -553,10 +557,11 @@ std::string full_markdown(const FullStats& s) {
   std::snprintf(
       b, sizeof b,
       "Full fidelity: %d picks (%d failed, %d late hover moves re-planned), %ld loop steps; physics "
-      "judge: %d colliding command segments, %d notch contacts, min clearance %.1f mm, lowest grip "
-      "margin %.2f.\n\n",
+      "judge: %d colliding command segments, %d notch contacts, min clearance %.1f mm (to the notch "
+      "plates before the probe: %.2f mm), lowest grip margin %.2f.\n\n",
       s.picks, s.failed, s.late, s.steps, s.collisions, s.notch_contacts,
       std::isfinite(s.min_clearance) ? 1e3 * s.min_clearance : -1.0,
+      std::isfinite(s.min_notch_clearance) ? 1e3 * s.min_notch_clearance : -1.0,
       std::isfinite(s.grip_margin) ? s.grip_margin : -1.0);
   m << b;
   if (!s.failures.empty()) {

@@ -204,3 +204,49 @@ TEST_CASE("a protective stop mid-transfer faults the cycle with the arm stopped,
   CHECK(loop.cycle.stacks_placed() == 1);
   CHECK(loop.cycle.failures() == 1);  // the interrupted pick
 }
+
+TEST_CASE("a branch reference sends joint-space transfers to the goal's solution nearest it",
+          "[execution][executor][branch]") {
+  const auto ik = cell_loop::ur10_with_jaw();
+  ExecutorParamsd ep;
+  ep.timing = TransferTiming::JointLimits;
+  ep.joint_space_transfers = true;
+  const J6 seed = (J6() << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0).finished();
+  const Posed a = tool_down(0.45, -0.2, 0.4);
+  const J6 q_home = *ik.nearest(a, seed);
+  // the same pose on another branch (the farthest of the closed form's solutions): an arm
+  // that came back there wound
+  J6 q_wound = q_home;
+  for (const J6& q : ik.solve_near(a, seed, seed(5)))
+    if ((q - q_home).cwiseAbs().maxCoeff() > (q_wound - q_home).cwiseAbs().maxCoeff()) q_wound = q;
+  REQUIRE((q_wound - q_home).cwiseAbs().maxCoeff() > 1.0);
+  REQUIRE(ik.chain().forward(q_wound).isApprox(a, 1e-9));
+  MotionChaind chain;
+  chain.id = 1;
+  chain.count = 1;
+  chain.moves[0].state = CycleState::MovingToStart;
+  chain.moves[0].kind = MotionKind::Transfer;
+  chain.moves[0].goal = a;
+  chain.moves[0].duration = 0.5;
+  auto run = [&](const J6* reference) {
+    MotionExecutord exec(ik, ep);
+    exec.set_branch_reference(reference);
+    SimulatedRobotd robot(q_wound);
+    const CycleOutputd cmd = move_command(1, chain, 0, a);
+    for (int k = 0; k < 20000; ++k) {
+      const double t = k * ep.control_period;
+      robot.advance(t);
+      const ExecutorOutputd o = exec.step(ExecutorInputd{t, robot.read(), {}}, cmd);
+      robot.send(o.command);
+      if (o.robot.completed_command == 1) break;
+    }
+    robot.advance(20000 * ep.control_period);
+    return J6(robot.read().q);
+  };
+  // without a reference: the solution nearest the current joints, where the arm already is
+  CHECK((run(nullptr) - q_wound).cwiseAbs().maxCoeff() < 1e-9);
+  // with the start configuration as the reference: back to it, the same pose
+  const J6 back = run(&q_home);
+  CHECK((back - q_home).cwiseAbs().maxCoeff() < 1e-9);
+  CHECK(ik.chain().forward(back).isApprox(a, 1e-9));
+}

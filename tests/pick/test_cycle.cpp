@@ -614,3 +614,23 @@ TEST_CASE("a plan's lead time can be given with the input", "[pick][cycle]") {
   REQUIRE(sim.cycle.state() != CycleState::WaitingForStack);
   CHECK_THAT(sim.cycle.intercept_plan().t1, WithinAbs(t + 7.5, 1e-12));
 }
+
+TEST_CASE("a descent the executor stretches starts that much before t1", "[pick][cycle][descent]") {
+  // the default plan: t_d 6 s, hover move 1.79 s, t_down 2 s: the hover arrives 4.21 s before t1
+  for (const double descent : {0.0, 1.5, 3.0}) {
+    Sim sim;
+    sim.in.descent_time = descent;
+    for (int i = 0; i < 50 && sim.cycle.state() != CycleState::WaitingToDescend; ++i) sim.step();
+    REQUIRE(sim.cycle.state() == CycleState::WaitingToDescend);
+    const InterceptPland& plan = sim.cycle.intercept_plan();
+    // shorter than t_down (or 0): the plan's down start, t1 − t_down
+    const double expected = descent > plan.down_move.duration ? plan.t1 - descent : plan.down_start;
+    CHECK_THAT(sim.cycle.command().wait_until, WithinAbs(expected, 1e-12));
+  }
+  // longer than the time left after the hover move: late, re-planned
+  Sim late;
+  late.in.descent_time = 4.5;
+  for (int i = 0; i < 30 && late.count(CycleEvent::Late) == 0; ++i) late.step();
+  CHECK(late.count(CycleEvent::Late) == 1);
+  CHECK(late.cycle.failures() == 0);
+}

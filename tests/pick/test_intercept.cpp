@@ -1,7 +1,9 @@
 // Frame A and the intercept plan (thesis chapter 5, steps 5-8) against hand calculation.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include <stackpick/motion/trapezoidal_profile.hpp>
 #include <stackpick/pick/intercept.hpp>
 
 #include "catch.hpp"
@@ -193,4 +195,55 @@ TEST_CASE("reach model is a shell around the UR10 shoulder", "[pick][intercept]"
   CHECK_FALSE(reach.contains(Eigen::Vector3d(1.31, 0, 0.1273)));
   CHECK(reach.contains(Eigen::Vector3d(0, 0, 0.1273 + 1.3)));
   CHECK_FALSE(reach.contains(Eigen::Vector3d(0.1, 0, 0.2)));
+}
+
+TEST_CASE("the standoff covers the predicted notch error and the descent's lead over the belt",
+          "[pick][intercept][clearance]") {
+  const Posed tool = start_pose<double>();
+  InterceptParamsd p;
+  p.down_time = 0.4;
+  const InterceptPland base = plan_intercept(notch<double>(), belt<double>(), 10.5, tool, p);
+  REQUIRE(base.status == InterceptStatus::Ok);
+  CHECK_THAT(base.standoff, WithinAbs(0.0003875 + 0.002, 1e-15));
+  // k·σ of the prediction at t1: sqrt(0.002² + (0.0002 · 6.5)²), k = 2
+  p.clearance_sigmas = 2.0;
+  const InterceptPland k2 = plan_intercept(notch<double>(), belt<double>(), 10.5, tool, p);
+  REQUIRE(k2.status == InterceptStatus::Ok);
+  const double sigma = std::sqrt(0.002 * 0.002 + 0.0013 * 0.0013);
+  CHECK_THAT(k2.standoff, WithinAbs(0.0023875 + 2 * sigma, 1e-15));
+  // the touchdown (and the hover point above it) moves upstream by the extra standoff
+  CHECK_THAT(k2.down_move.end.translation().y() - base.down_move.end.translation().y(),
+             WithinAbs(-2 * sigma, 1e-14));
+  CHECK_THAT(k2.hover_move.end.translation().y() - base.hover_move.end.translation().y(),
+             WithinAbs(-2 * sigma, 1e-14));
+  // + v̂·t_down/8 with descent_lead: 0.019 · 0.4 / 8
+  p.descent_lead = true;
+  const InterceptPland lead = plan_intercept(notch<double>(), belt<double>(), 10.5, tool, p);
+  CHECK_THAT(lead.standoff, WithinAbs(0.0023875 + 2 * sigma + 0.019 * 0.4 / 8, 1e-15));
+  // a belt running toward −y: the same gap, upstream on the other side
+  const InterceptPland back = plan_intercept(notch<double>(0.3), belt<double>(-0.019), 10.5, tool, p);
+  CHECK_THAT(back.standoff, WithinAbs(lead.standoff, 1e-15));
+  p.clearance_sigmas = -1;
+  CHECK_THROWS_WITH(validate(p), StartsWith("intercept.clearance_sigmas:"));
+}
+
+TEST_CASE("a rest-to-rest symmetric trapezoid runs ahead of constant speed by at most 1/8",
+          "[pick][intercept][clearance]") {
+  // descent_lead's bound: over a straight path timed by a symmetric trapezoid s(τ), the
+  // largest s(τ) − τ/T is α(1 − α)/2 for a ramp of α·T, at most 1/8 (the triangle).
+  double worst = 0;
+  for (double alpha : {0.05, 0.1, 0.25, 0.4, 0.5}) {
+    // the profile with ramps of α·T for T = 1: v = 1/(1 − α), a = v/α
+    const double v = 1.0 / (1.0 - alpha), a = v / alpha;
+    const TrapezoidalProfile<double> prof(v * 1.0000001, a, 1.0);
+    double lead = -1;
+    for (int i = 0; i <= 20000; ++i) {
+      const double tau = i / 20000.0;
+      lead = std::max(lead, prof.evaluate(tau).s - tau);
+    }
+    CHECK_THAT(lead, WithinAbs(alpha * (1 - alpha) / 2, 1e-6));
+    worst = std::max(worst, lead);
+  }
+  CHECK(worst <= 0.125 + 1e-9);
+  CHECK_THAT(worst, WithinAbs(0.125, 1e-6));
 }

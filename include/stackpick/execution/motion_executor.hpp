@@ -313,6 +313,18 @@ class MotionExecutor {
     p_.transfer.obstacle_check = check;
     tp_.obstacle_check = check;
   }
+  /**
+   * @brief The joint-space moves planned from now on go to the goal's IK solution nearest
+   * @p q (ExecutorParams::transfer.use_branch_reference), e.g. P_start given as the joints
+   * the cell started in, so the arm comes back there unwound after a far pick.
+   * @param[in] q rad, the reference joints; nullptr: the solution nearest the current joints
+   */
+  void set_branch_reference(const JointVector* q) noexcept {
+    const bool use = q != nullptr && q->allFinite();
+    p_.transfer.use_branch_reference = use;
+    tp_.use_branch_reference = use;
+    if (use) p_.transfer.branch_reference = tp_.branch_reference = *q;
+  }
   /// The plans of the legs of the trajectory being executed (one for a single move).
   const std::vector<TransferPlan<Scalar>>& leg_plans() const noexcept { return legs_; }
   /// The leg of leg_plans() the active command is (0 for a single move).

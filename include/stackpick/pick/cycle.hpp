@@ -334,6 +334,11 @@ struct CycleInput {
   /// s, > 0: t_d of a plan made at this step instead of intercept.lead_time (a line's
   /// dispatcher that times each intercept for where the touchdown is); otherwise unused.
   Scalar lead_time = Scalar(0);
+  /// s, > t_down: how long the executor will take for the descent of the current plan (it
+  /// may stretch the line to keep the joints within their limits). The hover move must
+  /// then end, and the descent start, that much before t1 instead of t_down before it;
+  /// otherwise unused (the plan's t1 − t_down).
+  Scalar descent_time = Scalar(0);
 };
 
 /// step()'s answer.
@@ -536,12 +541,17 @@ class PickCycle {
           // the executor blended the hover move into the descent: it is already on its way down
           descend(in.time);
         } else if (done) {
-          if (in.time > plan_.down_start) {
+          // the descent starts t_down before t1, or as long before it as the executor takes
+          const Scalar down_start =
+              std::isfinite(in.descent_time) && in.descent_time > plan_.down_move.duration
+                  ? plan_.t1 - in.descent_time
+                  : plan_.down_start;
+          if (in.time > down_start) {
             out.event = CycleEvent::Late;
             move_to(in, p_.start_pose, p_.move_speed, CycleState::MovingToStart);
           } else {
             state_ = CycleState::WaitingToDescend;
-            issue(in.time, CommandType::Wait).wait_until = plan_.down_start;
+            issue(in.time, CommandType::Wait).wait_until = down_start;
           }
         }
         break;

@@ -13,7 +13,8 @@
  *
  * At touchdown (end of the down move, time t1) the TCP is
  *  - along the belt: standoff = thickness/2 + behind_clearance upstream of the notch
- *    position (the notch's mid-plane), so the gripping face is behind its rear face;
+ *    position (the notch's mid-plane), so the gripping face is behind its rear face
+ *    (plus clearance_sigmas · predicted_std and, with descent_lead, v̂·t_down/8);
  *  - across the belt: l_notch/2 from the notch position toward the line, i.e. the
  *    jaw's leading edge at the line's near face: it touches only the notch. The slice
  *    (width/2 − l_notch) and the notch slide (l_notch) then bring the edge to the
@@ -103,6 +104,18 @@ struct InterceptParams {
   Scalar down_time = Scalar(0);
   /// m, gap between the gripping face and the notch's rear face at touchdown.
   Scalar behind_clearance = Scalar(0.002);
+  /// The standoff grows by this many times the predicted notch position's 1-σ at t1
+  /// (InterceptPlan::predicted_std: the observation's position_std and the belt speed's
+  /// velocity_std times the time to t1), so the gap covers what perception says it does
+  /// not know. Default 0: the thesis's fixed gap. Ours where used: 2 (one-sided 97.7 % of
+  /// a Gaussian error as large as the one reported).
+  Scalar clearance_sigmas = Scalar(0);
+  /// The standoff grows by v̂·t_down/8: along a straight belt-synchronised descent timed
+  /// rest to rest by a symmetric trapezoid s(x) (x = time fraction), the tool runs ahead of
+  /// the belt by v̂·t_down·(s(x) − x), at most α(1 − α)/2 ≤ 1/8 of v̂·t_down for a ramp of
+  /// α·t_down (the triangle, α = 1/2, is the worst), late in the descent when the jaw is
+  /// already beside the notch. Default false (the thesis's linear time law has no lead).
+  bool descent_lead = false;
   /// m, TCP below the notch's top edge at touchdown: deep enough to push the notch,
   /// 0.085 m above the belt so the jaw tip is clear of the 0.03 m rails.
   Scalar touchdown_depth = Scalar(0.02);
@@ -134,6 +147,7 @@ void validate(const InterceptParams<Scalar>& p) {
   STACKPICK_CHECK(non_negative(p.down_time), "intercept.down_time",
                   "must be finite and >= 0 (0: use down_speed)");
   STACKPICK_CHECK(non_negative(p.behind_clearance), "intercept.behind_clearance", "must be finite and >= 0");
+  STACKPICK_CHECK(non_negative(p.clearance_sigmas), "intercept.clearance_sigmas", "must be finite and >= 0");
   STACKPICK_CHECK(non_negative(p.touchdown_depth), "intercept.touchdown_depth", "must be finite and >= 0");
   STACKPICK_CHECK(positive(p.max_position_std), "intercept.max_position_std", "must be finite and > 0");
   STACKPICK_CHECK(non_negative(p.min_belt_speed), "intercept.min_belt_speed", "must be finite and >= 0");
@@ -161,7 +175,9 @@ struct InterceptPlan {
   Scalar predicted_std = Scalar(0);                         ///< m, 1-σ of that prediction
   Matrix3<Scalar> world_R_A = Matrix3<Scalar>::Identity();  ///< frame A (step 8)
   Scalar slice_sign = Scalar(1);                            ///< the slice goes along slice_sign · A_x
-  Scalar standoff = Scalar(0);    ///< m, gripping face behind the notch position at touchdown
+  /// m, gripping face behind the notch position at touchdown: thickness/2 +
+  /// behind_clearance (+ clearance_sigmas · predicted_std, + v̂·t_down/8 with descent_lead)
+  Scalar standoff = Scalar(0);
   Scalar belt_speed = Scalar(0);  ///< m/s, the belt's speed along A_y
   LinearMove<Scalar> hover_move;  ///< current pose → hover pose (step 6)
   LinearMove<Scalar> down_move;   ///< hover pose → touchdown, duration t_down (step 7)
@@ -219,7 +235,9 @@ InterceptPlan<Scalar> plan_intercept(const NotchObservation<Scalar>& notch,
       std::sqrt(detail::square(notch.position_std) + detail::square(conveyor.velocity_std * dt));
 
   const Vector3<Scalar> up(Scalar(0), Scalar(0), Scalar(1));
-  r.standoff = env.thickness / Scalar(2) + p.behind_clearance;
+  const Scalar t_down = p.down_time > Scalar(0) ? p.down_time : p.hover_height / p.down_speed;
+  r.standoff = env.thickness / Scalar(2) + p.behind_clearance + p.clearance_sigmas * r.predicted_std +
+               (p.descent_lead ? std::abs(r.belt_speed) * t_down / Scalar(8) : Scalar(0));
   const Vector3<Scalar> touchdown = r.notch_at_t1 - r.standoff * r.world_R_A.col(1) +
                                     (r.slice_sign * env.notch_offset / Scalar(2)) * r.world_R_A.col(0) -
                                     p.touchdown_depth * up;
@@ -232,7 +250,7 @@ InterceptPlan<Scalar> plan_intercept(const NotchObservation<Scalar>& notch,
   r.down_move.start = r.hover_move.end;
   r.down_move.end.linear() = r.world_R_A;
   r.down_move.end.translation() = touchdown;
-  r.down_move.duration = p.down_time > Scalar(0) ? p.down_time : p.hover_height / p.down_speed;
+  r.down_move.duration = t_down;
 
   r.hover_arrival = now + r.hover_move.duration;
   r.down_start = r.t1 - r.down_move.duration;

@@ -131,7 +131,8 @@ void joint_trapezoid(const UrInverseKinematics<Scalar>& ik, const Joints<Scalar>
 
 /**
  * @brief A joint-space move (UR movej) from @p q_start to the IK solution of @p goal
- * nearest it (or the fastest to reach, TransferParams::fastest_solution): one trapezoid on the joint-space segment, at the joint limits (the leading
+ * nearest it (or the fastest to reach, TransferParams::fastest_solution, or the one nearest
+ * TransferParams::branch_reference with use_branch_reference): one trapezoid on the joint-space segment, at the joint limits (the leading
  * joint at its speed or acceleration limit) or stretched to @p duration.
  * @param[in] ik       the arm's closed-form IK (its chain gives the limits and the tool)
  * @param[in] q_start  rad, joints at the start (within the limits)
@@ -161,8 +162,8 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
   const J& vmax = ik.chain().limits().max_velocity;
   // The goal solution: the nearest (Euclidean) one, or with fastest_solution the one the
   // synchronised trapezoid reaches first (the slowest joint decides a movej's time, not
-  // the joint-space distance).
-  std::optional<J> qe = ik.nearest(goal, q_start);
+  // the joint-space distance), or the one nearest the branch reference.
+  std::optional<J> qe = ik.nearest(goal, p.use_branch_reference ? p.branch_reference : q_start);
   if (!qe) {
     plan.status = TransferStatus::Unreachable;
     return plan;
@@ -173,7 +174,7 @@ TransferPlan<Scalar> plan_joint_move(const UrInverseKinematics<Scalar>& ik,
                                       (p.joint_acceleration / g.array()).minCoeff())
         .duration();
   };
-  if (p.fastest_solution) {
+  if (p.fastest_solution && !p.use_branch_reference) {
     const auto all = ik.solve_near(goal, q_start, q_start(5));
     Scalar best = movej_time(*qe - q_start);
     for (const J& c : all)

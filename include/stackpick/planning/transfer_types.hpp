@@ -146,6 +146,14 @@ struct TransferParams {
   /// in another shoulder/elbow/wrist branch: only for free space where the next move does
   /// not depend on it.
   bool fastest_solution = false;
+  /// Joint-space moves go to the goal's IK solution nearest branch_reference instead of
+  /// the one nearest the start joints (fastest_solution is then not used). A pose then
+  /// maps to the same joints whatever the arm did before: a cell whose far moves would
+  /// leave the arm wound (the base a turn round, a wrist on the other branch) comes back
+  /// to P_start in the configuration it started from. Default false.
+  bool use_branch_reference = false;
+  /// rad, the joints the goal solutions are chosen nearest to (use_branch_reference).
+  Eigen::Matrix<Scalar, 6, 1> branch_reference = Eigen::Matrix<Scalar, 6, 1>::Zero();
   /// When a line cannot be followed, go joint-space (true) or report NotALine (false: for
   /// moves that must stay straight, e.g. into a box or down between two stacks).
   bool allow_joint_fallback = true;
@@ -199,6 +207,8 @@ void validate(const TransferParams<Scalar>& p) {
   STACKPICK_CHECK(std::isfinite(p.via_opposite) && p.via_opposite > Scalar(0) && p.via_opposite <= pi<Scalar>,
                   "transfer.via_opposite", "must be in (0, pi]");
   stackpick::check_positive(p.max_joint_step, "transfer.max_joint_step");
+  STACKPICK_CHECK(!p.use_branch_reference || p.branch_reference.allFinite(), "transfer.branch_reference",
+                  "must be finite");
   STACKPICK_CHECK(std::isfinite(p.max_speed_ratio) && p.max_speed_ratio >= Scalar(1),
                   "transfer.max_speed_ratio", "must be finite and >= 1");
   STACKPICK_CHECK(p.probe_samples >= 2, "transfer.probe_samples", "must be >= 2");

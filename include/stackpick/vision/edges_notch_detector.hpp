@@ -31,6 +31,7 @@
 
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/vision/detection_types.hpp"
+#include "stackpick/vision/detail/detect_front.hpp"
 #include "stackpick/vision/detail/detection_core.hpp"
 #include "stackpick/vision/notch_cell_geometry.hpp"
 #include "stackpick/vision/stack_dimensions.hpp"
@@ -105,17 +106,9 @@ class EdgeNotchDetector {
    * @throws InvalidArgument for images of the wrong kind
    */
   DetectionStatus detect(const cv::Mat& color, const cv::Mat& depth, NotchDetection<Scalar>& out) {
-    core_.check_images(color, depth);
-    if (out.notches.capacity() < std::size_t(core_.cell().max_notches))
-      reserve_detection(out, std::size_t(core_.cell().max_notches));
-    out.clear();
-    out.status = run(color, depth, out);
-    if (out.status != DetectionStatus::Ok) {
-      out.notches.clear();
-      out.stacks.clear();
-      out.stack_pixel_boxes.clear();
-    }
-    return out.status;
+    return detail::detect_front(
+        core_, color, depth, out,
+        [this](const cv::Mat& c, const cv::Mat& d, NotchDetection<Scalar>& o) { return run(c, d, o); });
   }
 
  private:

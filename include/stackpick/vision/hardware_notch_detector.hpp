@@ -31,6 +31,7 @@
 #include "stackpick/core/scalar.hpp"
 #include "stackpick/vision/depth_uncertainty.hpp"
 #include "stackpick/vision/detail/band_filter.hpp"
+#include "stackpick/vision/detail/detect_front.hpp"
 #include "stackpick/vision/detail/detection_core.hpp"
 #include "stackpick/vision/detail/hw_candidates.hpp"
 #include "stackpick/vision/detail/hw_colour_scan.hpp"
@@ -181,17 +182,9 @@ class HardwareNotchDetector {
    * @throws InvalidArgument for images of the wrong kind (see the class comment)
    */
   DetectionStatus detect(const cv::Mat& color, const cv::Mat& depth, NotchDetection<Scalar>& out) {
-    core_.check_images(color, depth);
-    if (out.notches.capacity() < std::size_t(core_.cell().max_notches))
-      reserve_detection(out, std::size_t(core_.cell().max_notches));  // first frame only
-    out.clear();
-    out.status = run(color, depth, out);
-    if (out.status != DetectionStatus::Ok) {
-      out.notches.clear();
-      out.stacks.clear();
-      out.stack_pixel_boxes.clear();
-    }
-    return out.status;
+    return detail::detect_front(
+        core_, color, depth, out,
+        [this](const cv::Mat& c, const cv::Mat& d, NotchDetection<Scalar>& o) { return run(c, d, o); });
   }
 
  private:

@@ -39,6 +39,11 @@ inline constexpr double kHwBeltRefTolerance = 0.15;
 inline constexpr int kHwMinScanPixels = 16;
 /// The median absolute value of a zero-mean normal variable is 0.6745 σ: σ = 1.4826 MAD.
 inline constexpr float kMadToSigma = 1.4826f;
+/// A notch's edge is looked for this many px beyond a too-wide run's ends (the filters'
+/// reach on one side: a Gaussian, bilateral and box radius of 1 + 4 + 1 by default).
+inline constexpr int kHwEdgeSlackPx = 6;
+/// An 8-bit level at or above which a channel is clipped (a highlight, not a lit face).
+inline constexpr float kHwClippedLevel = 250.0f;
 /// Below this share of min_contrast no score is a run (the threshold's floor).
 inline constexpr float kHwScoreFloorShare = 0.5f;
 
@@ -75,6 +80,89 @@ struct HwColourScanScratch {
 inline std::array<float, 3> hw_pixel(const cv::Mat& filtered, int r, int u) noexcept {
   const cv::Vec3b& px = filtered.at<cv::Vec3b>(r, u);
   return {{float(px[0]), float(px[1]), float(px[2])}};
+}
+
+/**
+ * @brief Notches inside a run too wide for one (columns @p a..@p b − 1 of scan row @p k,
+ * relative to the isolation): a specular highlight lights the belt around the notches
+ * into one smooth run, but a notch's outer edge stays sharp in the raw colour, where its
+ * top sliver (one envelope thickness, a fraction of a pixel) pulls one or two pixels
+ * toward the line top's colour, away from both the face inside and the belt beyond
+ * (the filters smooth that sliver away; the sub-pixel fit reads it raw). A highlight
+ * changes by a few grey levels per pixel (a reflection of an extended light off a rough
+ * belt spans tens of pixels) and a stack top shifted across the belt is the top colour
+ * throughout: neither has such an extremum. Each one found, by more than @p thr on both
+ * sides, marks the columns a face's strip can cover inward from it as this row's run.
+ */
+template <typename Scalar>
+void hw_split_wide_run(const cv::Mat& color, const HwLine<Scalar>& line, int k, int a, int b, float thr,
+                       HwColourScanScratch& s) noexcept {
+  const int ux = line.iso.x;
+  const int nv = line.nv;
+  // The edge can lie just outside the run: the filtered score dips where the face's
+  // colour crosses the local belt median's, which ends a run at the face's outer end.
+  const int n = std::min(line.iso.width, kHwMaxRow);
+  for (int j = std::max(1, a - kHwEdgeSlackPx); j + 2 < std::min(n, b + kHwEdgeSlackPx); ++j) {
+    const int r = s.rowv[std::size_t(j)];
+    if (r < 0) continue;
+    const int u = ux + j;
+    const int rt = int(std::lround(double(line.edge_v(Scalar(u))))) - nv * kHwTopRowInset;
+    if (rt < 0 || rt >= color.rows) continue;
+    const std::array<float, 3> top = bgr(color, rt, u);
+    // The sliver on one pixel (u) or shared by two (u, u + 1): brighter toward the top's
+    // colour than both neighbours outside it by more than thr, along the direction from
+    // their mean to the top colour. A mixed pixel of a plain step lies between its
+    // neighbours and is no such extremum, whatever colour it passes through.
+    const auto sliver = [&](int x0, int x1) {
+      const auto cl = bgr(color, r, x0 - 1), cr = bgr(color, r, x1 + 1);
+      std::array<float, 3> m{}, e{};
+      for (int c = 0; c < 3; ++c) {
+        m[std::size_t(c)] = 0.5f * (cl[std::size_t(c)] + cr[std::size_t(c)]);
+        e[std::size_t(c)] = top[std::size_t(c)] - m[std::size_t(c)];
+      }
+      const float en = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+      if (!(en > thr)) return false;  // the top no brighter than the belt and face around
+      const auto proj = [&](const std::array<float, 3>& px) {
+        return ((px[0] - m[0]) * e[0] + (px[1] - m[1]) * e[1] + (px[2] - m[2]) * e[2]) / en;
+      };
+      float pin = 0;  // the sliver's pixels together (a sliver shared by two splits its light)
+      for (int x = x0; x <= x1; ++x) pin += proj(bgr(color, r, x)) / float(x1 - x0 + 1);
+      return pin > std::max(proj(cl), proj(cr)) + thr;
+    };
+    int width = sliver(u, u) ? 1 : sliver(u, u + 1) ? 2 : 0;
+    int side = 0;
+    if (width == 0) {
+      // Where the highlight clips, the sliver is lost in the belt's white: the edge is a
+      // step from the face, flat and unclipped over kHwFaceSeenPx px on the inner side,
+      // across at most one mixed pixel to the clipped belt beyond (a face's inner end has
+      // its face on the outer side; a clipped highlight is not a face).
+      const auto c0 = bgr(color, r, u), c2 = bgr(color, r, u + 2);
+      if (!(colour_distance(c0, c2) > 2 * thr)) continue;
+      side = hw_outer_side(*line.core, *line.box, Scalar(u), line.prot);
+      const int in = side > 0 ? u : u + 2;  // the face's last pixel
+      const auto cf = bgr(color, r, in), cb = bgr(color, r, side > 0 ? u + 2 : u);
+      bool flat = side != 0 && std::max({cf[0], cf[1], cf[2]}) < kHwClippedLevel &&
+                  std::max({cb[0], cb[1], cb[2]}) >= kHwClippedLevel;
+      for (int q = 1; flat && q < kHwFaceSeenPx; ++q) {
+        const int x = in - side * q;
+        flat = x - ux >= 0 && x - ux < n && colour_distance(bgr(color, r, x), cf) <= 0.5f * thr;
+      }
+      if (!flat) continue;
+      width = 1;
+      ++j;  // the mixed pixel between face and belt stands for the sliver
+    } else {
+      side = hw_outer_side(*line.core, *line.box, Scalar(u), line.prot);
+    }
+    if (side == 0) continue;
+    const int face = int(std::ceil(double(line.face_width(Scalar(u)))));
+    const int outer = side > 0 ? j + width - 1 : j;  // the sliver's outermost pixel
+    const int inner = outer - side * (face + width + 1);
+    for (int q = std::max(0, std::min(outer, inner)); q <= std::min(n - 1, std::max(outer, inner)); ++q) {
+      s.cover[std::size_t(q)] |= std::uint8_t(1u << k);
+      s.blind[std::size_t(q)] &= std::uint8_t(~(1u << k));
+    }
+    j += width;
+  }
 }
 
 /**
@@ -249,6 +337,7 @@ DetectionStatus hw_scan_colour(const cv::Mat& color, const cv::Mat& depth, const
     std::nth_element(s.med[0].begin(), s.med[0].begin() + m / 2, s.med[0].begin() + m);
     const float sigma = kMadToSigma * s.med[0][std::size_t(m / 2)];
     int start = -1;
+    float run_thr = 0;  // the largest threshold over the current run
     for (int i = 0; i <= n; ++i) {
       bool on = false;
       if (i < n) {
@@ -256,6 +345,7 @@ DetectionStatus hw_scan_colour(const cv::Mat& color, const cv::Mat& depth, const
         const float thr = std::max({float(p.threshold_fraction) * c, float(p.noise_factor) * sigma,
                                     kHwScoreFloorShare * float(p.min_contrast)});
         on = c >= float(p.min_contrast) && s.score[std::size_t(i)] > thr;
+        if (on) run_thr = start < 0 ? thr : std::max(run_thr, thr);
       }
       if (on && start < 0) start = i;
       if (!on && start >= 0) {
@@ -267,6 +357,7 @@ DetectionStatus hw_scan_colour(const cv::Mat& color, const cv::Mat& depth, const
         const bool too_wide = Scalar(i - start) > line.max_run(Scalar(ux + (start + i - 1) / 2));
         for (int j = start; j < i; ++j)
           (too_wide ? s.blind : s.cover)[std::size_t(j)] |= std::uint8_t(1u << k);
+        if (too_wide) hw_split_wide_run(color, line, k, start, i, run_thr, s);
         start = -1;
       }
     }

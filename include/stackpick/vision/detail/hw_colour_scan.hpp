@@ -3,8 +3,9 @@
  * @brief The hardware pipeline's colour scan (thesis 4.2 steps 4–5): on each scan row the
  * distance in BGR from a running median of the local belt colour, thresholded against a
  * fraction of the local envelope/belt contrast and the row's own noise; runs a notch
- * can show are marked per column, wider ones mark the row blind there. The scan rows'
- * depth readings are kept for the depth-evidence stage (namespace stackpick::detail).
+ * can show are marked per column, wider ones mark the row blind there except at the
+ * notch edges found inside them in the raw colour (a glare spot). The scan rows' depth
+ * readings are kept for the depth-evidence stage (namespace stackpick::detail).
  */
 #pragma once
 

@@ -101,7 +101,7 @@ int hw_outer_side(const DetectionCore<Scalar>& core, const EnvelopeBox<Scalar>& 
 template <typename Scalar>
 struct HwLine {
   const DetectionCore<Scalar>* core = nullptr;  ///< the shared depth front end
-  const EnvelopeBox<Scalar>* box = nullptr;     ///< the line's box of this frame
+  const EnvelopeBox<Scalar>* box = nullptr;     ///< the line's box of this frame (valid during that detect())
   HwStageParams p{};                            ///< the stages' parameters
   cv::Rect iso{};                               ///< isolation rectangle (thesis Fig. 4.11a)
   Scalar uc = 0;                                ///< the box's middle column (px)
